@@ -1,0 +1,52 @@
+cmake_minimum_required(VERSION 3.25)
+project(jumpsim VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(JUMPSIM_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+option(JUMPSIM_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(JUMPSIM_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(JUMPSIM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(SUNDIALS REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+
+# Version and commit, baked into results so that every output says what produced it.
+execute_process(COMMAND git rev-parse --short=12 HEAD
+                WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                OUTPUT_VARIABLE JUMPSIM_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE
+                ERROR_QUIET)
+if(NOT JUMPSIM_GIT_COMMIT)
+  set(JUMPSIM_GIT_COMMIT "unknown")
+endif()
+
+add_subdirectory(core)
+# Libraries of later issues plug in here, in dependency order: core <- sweep <- optim <- cli.
+foreach(lib sweep optim)
+  if(EXISTS ${CMAKE_SOURCE_DIR}/${lib}/CMakeLists.txt)
+    add_subdirectory(${lib})
+  endif()
+endforeach()
+add_subdirectory(cli)
+
+if(JUMPSIM_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(JUMPSIM_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,108 @@
+#include "constraints.hpp"
+
+#include "kinematics.hpp"
+
+namespace jumpsim {
+
+Mode initial_mode(const Model& model) {
+  Mode mode;
+  mode.foot_pinned = true;
+  mode.epj = EpjState::shut;
+  mode.contact_active.assign(model.contacts.size(), 0);
+  for (int c : model.initial_contacts) mode.contact_active[c] = 1;
+  mode.stops.assign(model.stops.size(), StopState::free);
+  mode.foot_anchor = Vec2(model.ground_x_foot, 0.0);
+  return mode;
+}
+
+RowLayout layout_rows(const Model& model, const Mode& mode) {
+  RowLayout l;
+  l.rows = 2 * static_cast<int>(model.joints.size()) + static_cast<int>(model.couplings.size());
+  if (mode.epj != EpjState::open) l.epj_row = l.rows++;
+  l.stop_row.assign(model.stops.size(), -1);
+  for (std::size_t s = 0; s < model.stops.size(); ++s)
+    if (mode.stops[s] != StopState::free) l.stop_row[s] = l.rows++;
+  l.internal_rows = l.rows;
+  if (mode.foot_pinned) {
+    l.foot_row = l.rows;
+    l.rows += 2;
+  }
+  l.contact_row.assign(model.contacts.size(), -1);
+  for (std::size_t c = 0; c < model.contacts.size(); ++c)
+    if (mode.contact_active[c]) l.contact_row[c] = l.rows++;
+  return l;
+}
+
+namespace {
+
+// Row pair for "point of body b minus something": d(P)/dq and the centripetal term.
+void point_rows(const Eigen::VectorXd& q, const Eigen::VectorXd& v, int b, const Vec2& local, double sign, int row,
+                ConstraintEval& out) {
+  const Vec2 r = arm(q, b, local);
+  const double w = v[3 * b + 2];
+  out.J(row, 3 * b) += sign;
+  out.J(row + 1, 3 * b + 1) += sign;
+  out.J(row, 3 * b + 2) += sign * -r.y();
+  out.J(row + 1, 3 * b + 2) += sign * r.x();
+  out.gamma.segment<2>(row) += sign * -w * w * r;
+}
+
+void angle_row(int parent, int child, double scale, int row, ConstraintEval& out) {
+  out.J(row, 3 * child + 2) += scale;
+  out.J(row, 3 * parent + 2) -= scale;
+}
+
+}  // namespace
+
+void evaluate_constraints(const Model& model, const Mode& mode, const RowLayout& layout, const Eigen::VectorXd& q,
+                          const Eigen::VectorXd& v, ConstraintEval& out) {
+  out.J.setZero();
+  out.c.setZero();
+  out.gamma.setZero();
+  int row = 0;
+  for (const Joint& j : model.joints) {
+    point_rows(q, v, j.parent, j.parent_point, +1.0, row, out);
+    point_rows(q, v, j.child, j.child_point, -1.0, row, out);
+    out.c.segment<2>(row) = world_point(q, j.parent, j.parent_point) - world_point(q, j.child, j.child_point);
+    row += 2;
+  }
+  for (const Coupling& cp : model.couplings) {
+    const Joint& j = model.joints[cp.joint];
+    const Joint& d = model.joints[cp.driver];
+    angle_row(j.parent, j.child, 1.0, row, out);
+    angle_row(d.parent, d.child, -cp.ratio, row, out);
+    out.c[row] = joint_angle(model, q, cp.joint) - cp.ratio * joint_angle(model, q, cp.driver) - cp.offset;
+    ++row;
+  }
+  if (layout.epj_row >= 0) {  // phi - phi0 >= 0 (held at 0 while shut or relocked)
+    const Joint& j = model.joints[model.epj_joint];
+    angle_row(j.parent, j.child, 1.0, layout.epj_row, out);
+    out.c[layout.epj_row] = epj_opening(model, q);
+  }
+  for (std::size_t s = 0; s < model.stops.size(); ++s) {
+    const int r = layout.stop_row[s];
+    if (r < 0) continue;
+    const JointStop& st = model.stops[s];
+    const Joint& j = model.joints[st.joint];
+    angle_row(j.parent, j.child, -st.side, r, out);  // c = side (limit - q) >= 0
+    out.c[r] = st.side * (st.limit - joint_angle(model, q, st.joint));
+  }
+  if (layout.foot_row >= 0) {
+    const BodyPoint& f = model.foot.point;
+    point_rows(q, v, f.body, f.local, +1.0, layout.foot_row, out);
+    out.c.segment<2>(layout.foot_row) = world_point(q, f.body, f.local) - mode.foot_anchor;
+  }
+  for (std::size_t k = 0; k < model.contacts.size(); ++k) {
+    const int r = layout.contact_row[k];
+    if (r < 0) continue;
+    const BodyPoint& p = model.contacts[k];
+    const Vec2 a = arm(q, p.body, p.local);
+    const double w = v[3 * p.body + 2];
+    out.J(r, 3 * p.body + 1) += 1.0;
+    out.J(r, 3 * p.body + 2) += a.x();
+    out.gamma[r] += -w * w * a.y();
+    out.c[r] = q[3 * p.body + 1] + a.y();
+  }
+}
+
+}  // namespace jumpsim

@@ -1,0 +1,23 @@
+// Constraint rows c(q) = 0 of the current mode, their Jacobian J = dc/dq and the
+// velocity-product term gamma = dJ/dt v, so that the acceleration-level constraint is
+// J a + gamma = 0. Sign convention of unilateral rows: c >= 0 is admissible and a
+// positive multiplier pushes the system back into it.
+#pragma once
+
+#include "mode.hpp"
+#include "model.hpp"
+
+#include <Eigen/Core>
+
+namespace jumpsim {
+
+struct ConstraintEval {
+  Eigen::MatrixXd J;      // rows x n
+  Eigen::VectorXd c;      // position residual
+  Eigen::VectorXd gamma;  // velocity product
+};
+
+void evaluate_constraints(const Model& model, const Mode& mode, const RowLayout& layout, const Eigen::VectorXd& q,
+                          const Eigen::VectorXd& v, ConstraintEval& out);
+
+}  // namespace jumpsim

@@ -1,0 +1,92 @@
+#include "dynamics.hpp"
+
+#include "forces.hpp"
+
+#include <Eigen/LU>
+
+namespace jumpsim {
+
+namespace {
+
+// Factorises J M^-1 J^T for the rows currently in ws.constraints.J.
+bool factorize(Workspace& ws) {
+  if (ws.layout.rows == 0) return true;
+  ws.WJt.noalias() = ws.inv_mass.asDiagonal() * ws.constraints.J.transpose();
+  ws.A.noalias() = ws.constraints.J * ws.WJt;
+  ws.ldlt.compute(ws.A);
+  if (ws.ldlt.info() != Eigen::Success) return false;
+  const double scale = ws.A.diagonal().cwiseAbs().maxCoeff();
+  return ws.ldlt.vectorD().cwiseAbs().minCoeff() > 1e-13 * scale;
+}
+
+}  // namespace
+
+bool solve_dynamics(Workspace& ws, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
+  ws.dissipation = applied_forces(*ws.model, q, v, ws.f);
+  if (ws.layout.rows == 0) {
+    ws.a = ws.inv_mass.cwiseProduct(ws.f);
+    return true;
+  }
+  evaluate_constraints(*ws.model, ws.mode, ws.layout, q, v, ws.constraints);
+  if (!factorize(ws)) return false;
+  ws.rhs = -ws.constraints.gamma;
+  ws.rhs.noalias() -= ws.WJt.transpose() * ws.f;
+  ws.lambda = ws.ldlt.solve(ws.rhs);
+  ws.a = ws.inv_mass.cwiseProduct(ws.f);
+  ws.a.noalias() += ws.WJt * ws.lambda;
+  return true;
+}
+
+double project_positions(Workspace& ws, Eigen::VectorXd& q, double tol, int max_iter) {
+  if (ws.layout.rows == 0) return 0;
+  double residual = 0;
+  for (int it = 0; it <= max_iter; ++it) {
+    evaluate_constraints(*ws.model, ws.mode, ws.layout, q, ws.v, ws.constraints);
+    residual = ws.constraints.c.cwiseAbs().maxCoeff();
+    if (residual <= tol || it == max_iter) break;
+    if (!factorize(ws)) break;
+    ws.row_scratch = ws.ldlt.solve(ws.constraints.c);
+    q.noalias() -= ws.WJt * ws.row_scratch;
+  }
+  return residual;
+}
+
+void project_velocities(Workspace& ws, const Eigen::VectorXd& q, Eigen::VectorXd& v) {
+  if (ws.layout.rows == 0) return;
+  evaluate_constraints(*ws.model, ws.mode, ws.layout, q, v, ws.constraints);
+  if (!factorize(ws)) return;
+  ws.rhs.noalias() = ws.constraints.J * v;
+  ws.row_scratch = ws.ldlt.solve(ws.rhs);
+  v.noalias() -= ws.WJt * ws.row_scratch;
+}
+
+void project_tangent(Workspace& ws, Eigen::Ref<Eigen::VectorXd> x) {
+  // Uses the factorisation left by the last project_velocities at the same q.
+  if (ws.layout.rows == 0) return;
+  ws.rhs.noalias() = ws.constraints.J * x;
+  ws.row_scratch = ws.ldlt.solve(ws.rhs);
+  x.noalias() -= ws.WJt * ws.row_scratch;
+}
+
+void apply_impulse(Workspace& ws, const Eigen::VectorXd& q, Eigen::VectorXd& v) {
+  if (ws.layout.rows == 0) return;
+  evaluate_constraints(*ws.model, ws.mode, ws.layout, q, v, ws.constraints);
+  factorize(ws);
+  ws.rhs.noalias() = -(ws.constraints.J * v);
+  ws.lambda = ws.ldlt.solve(ws.rhs);
+  v.noalias() += ws.WJt * ws.lambda;
+}
+
+int free_dof(const Workspace& ws, const Eigen::VectorXd& q, int rows) {
+  if (rows == 0) return ws.n;
+  ConstraintEval ce;
+  ce.J.resize(ws.layout.rows, ws.n);
+  ce.c.resize(ws.layout.rows);
+  ce.gamma.resize(ws.layout.rows);
+  evaluate_constraints(*ws.model, ws.mode, ws.layout, q, ws.v, ce);
+  Eigen::FullPivLU<Eigen::MatrixXd> lu(ce.J.topRows(rows));
+  lu.setThreshold(1e-10);
+  return ws.n - static_cast<int>(lu.rank());
+}
+
+}  // namespace jumpsim

@@ -1,0 +1,37 @@
+// Constrained dynamics on maximal coordinates:
+//   M a = f(q, v) + J^T lambda,   J a + gamma = 0
+// solved through the Schur complement (J M^-1 J^T) lambda = -gamma - J M^-1 f, which is
+// small (one row per constraint) and symmetric positive definite when the rows are
+// independent. The same operator gives the mass-weighted (kinetic-energy metric)
+// projections onto the constraint manifold and the plastic impact impulses.
+#pragma once
+
+#include "workspace.hpp"
+
+#include <Eigen/Core>
+
+namespace jumpsim {
+
+// Fills ws.f, ws.a, ws.lambda and ws.dissipation for state (q, v). Allocation-free.
+// Returns false if the constraint rows are degenerate (singular Schur complement).
+bool solve_dynamics(Workspace& ws, const Eigen::VectorXd& q, const Eigen::VectorXd& v);
+
+// Newton iterations that move q the least (in the mass metric) onto c(q) = 0; returns the
+// final max-norm residual. Allocation-free.
+double project_positions(Workspace& ws, Eigen::VectorXd& q, double tol, int max_iter = 8);
+
+// Removes the velocity component that violates J v = 0 (mass-metric projection), using
+// the Jacobian at q. Allocation-free.
+void project_velocities(Workspace& ws, const Eigen::VectorXd& q, Eigen::VectorXd& v);
+
+// Same linear projection applied to an error vector (for CVODE's error estimate).
+void project_tangent(Workspace& ws, Eigen::Ref<Eigen::VectorXd> x);
+
+// Plastic impact on the current rows: v+ = v- + M^-1 J^T P with J v+ = 0; writes P (one
+// impulse per row, N s or N m s) to ws.lambda.
+void apply_impulse(Workspace& ws, const Eigen::VectorXd& q, Eigen::VectorXd& v);
+
+// Degrees of freedom left by the rows [0, rows) at q (rank-revealing; allocates).
+int free_dof(const Workspace& ws, const Eigen::VectorXd& q, int rows);
+
+}  // namespace jumpsim

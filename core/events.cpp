@@ -1,0 +1,325 @@
+#include "events.hpp"
+
+#include "dynamics.hpp"
+#include "forces.hpp"
+#include "kinematics.hpp"
+
+#include <cmath>
+
+namespace jumpsim {
+
+GuardTable guard_table(const Model& m) {
+  GuardTable g;
+  g.epj = 0;
+  g.contact0 = 1;
+  g.stop0 = g.contact0 + static_cast<int>(m.contacts.size());
+  g.foot = g.stop0 + static_cast<int>(m.stops.size());
+  g.slip_forward = g.foot + 1;
+  g.slip_backward = g.foot + 2;
+  g.apex = g.foot + 3;
+  g.count = g.apex + 1;
+  return g;
+}
+
+Momentum momentum(const Model& m, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
+  Momentum p;
+  p.com.setZero();
+  p.linear.setZero();
+  for (std::size_t i = 0; i < m.bodies.size(); ++i) {
+    const int b = static_cast<int>(i);
+    p.com += m.bodies[i].mass * body_com(q, b);
+    p.linear += m.bodies[i].mass * Vec2(v[3 * b], v[3 * b + 1]);
+  }
+  p.com /= m.total_mass();
+  p.com_velocity = p.linear / m.total_mass();
+  for (std::size_t i = 0; i < m.bodies.size(); ++i) {
+    const int b = static_cast<int>(i);
+    p.angular += m.bodies[i].inertia * v[3 * b + 2] +
+                 m.bodies[i].mass * cross(body_com(q, b) - p.com, Vec2(v[3 * b], v[3 * b + 1]) - p.com_velocity);
+  }
+  return p;
+}
+
+namespace {
+
+constexpr double kOff = 1.0;  // value of a guard that cannot fire in this mode
+
+double height(const Eigen::VectorXd& q, const BodyPoint& p) { return world_point(q, p.body, p.local).y(); }
+
+double distance_guard(double d, bool armed) { return armed ? d : (kArmDistance - d) * (d + kPenetration); }
+
+double stop_distance(const Model& m, const Eigen::VectorXd& q, int s) {
+  const JointStop& st = m.stops[s];
+  return st.side * (st.limit - joint_angle(m, q, st.joint));
+}
+
+bool needs_forces(const Mode& mode) {
+  if (mode.epj == EpjState::at_stop || mode.foot_pinned) return true;
+  for (auto c : mode.contact_active)
+    if (c) return true;
+  for (auto s : mode.stops)
+    if (s == StopState::at_stop) return true;
+  return false;
+}
+
+}  // namespace
+
+void evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
+                     double* g) {
+  const Model& m = *ws.model;
+  const GuardTable gt = guard_table(m);
+  const Mode& mode = ws.mode;
+  const RowLayout& L = ws.layout;
+  bool forces_ok = true;
+  if (needs_forces(mode)) forces_ok = solve_dynamics(ws, q, v);
+  auto force = [&](int row) { return forces_ok ? ws.lambda[row] : kOff; };
+
+  switch (mode.epj) {
+    case EpjState::shut:
+      if (!m.epj.enabled) g[gt.epj] = kOff;
+      else if (m.epj.release.joint >= 0)
+        g[gt.epj] = h.trigger_sign * (joint_angle(m, q, m.epj.release.joint) - m.epj.release.angle);
+      else
+        g[gt.epj] = m.epj.release.time - t;
+      break;
+    case EpjState::at_stop: g[gt.epj] = force(L.epj_row); break;
+    case EpjState::open: g[gt.epj] = distance_guard(epj_opening(m, q), h.armed[gt.epj]); break;
+    case EpjState::relocked: g[gt.epj] = kOff; break;
+  }
+  for (std::size_t k = 0; k < m.contacts.size(); ++k)
+    g[gt.contact0 + k] = mode.contact_active[k] ? force(L.contact_row[k])
+                                                : distance_guard(height(q, m.contacts[k]), h.armed[gt.contact0 + k]);
+  for (std::size_t s = 0; s < m.stops.size(); ++s) {
+    switch (mode.stops[s]) {
+      case StopState::free: g[gt.stop0 + s] = distance_guard(stop_distance(m, q, s), h.armed[gt.stop0 + s]); break;
+      case StopState::at_stop: g[gt.stop0 + s] = force(L.stop_row[s]); break;
+      case StopState::locked: g[gt.stop0 + s] = kOff; break;
+    }
+  }
+  if (mode.foot_pinned) {
+    const double tangential = force(L.foot_row), normal = force(L.foot_row + 1);
+    g[gt.foot] = normal;
+    g[gt.slip_forward] = m.foot.mu * normal - tangential;
+    g[gt.slip_backward] = m.foot.mu * normal + tangential;
+  } else {
+    g[gt.foot] = distance_guard(height(q, m.foot.point), h.armed[gt.foot]);
+    g[gt.slip_forward] = g[gt.slip_backward] = kOff;
+  }
+  g[gt.apex] = h.airborne ? momentum(m, q, v).com_velocity.y() : kOff;
+}
+
+void rearm_guards(const Workspace& ws, HybridState& h, const Eigen::VectorXd& q) {
+  const Model& m = *ws.model;
+  const GuardTable gt = guard_table(m);
+  h.armed.assign(gt.count, 1);
+  auto arm_if_clear = [&](int g, double d) { h.armed[g] = d >= kArmDistance; };
+  if (ws.mode.epj == EpjState::open) arm_if_clear(gt.epj, epj_opening(m, q));
+  for (std::size_t k = 0; k < m.contacts.size(); ++k)
+    if (!ws.mode.contact_active[k]) arm_if_clear(gt.contact0 + static_cast<int>(k), height(q, m.contacts[k]));
+  for (std::size_t s = 0; s < m.stops.size(); ++s)
+    if (ws.mode.stops[s] == StopState::free) arm_if_clear(gt.stop0 + static_cast<int>(s), stop_distance(m, q, static_cast<int>(s)));
+  if (!ws.mode.foot_pinned) arm_if_clear(gt.foot, height(q, m.foot.point));
+}
+
+bool is_arming(const Workspace& ws, const HybridState& h, int g, const Eigen::VectorXd& q) {
+  const Model& m = *ws.model;
+  const GuardTable gt = guard_table(m);
+  if (h.armed.empty() || h.armed[g] || g == gt.apex || g == gt.slip_forward || g == gt.slip_backward) return false;
+  double d = 0;
+  if (g == gt.epj) {
+    if (ws.mode.epj != EpjState::open) return false;
+    d = epj_opening(m, q);
+  } else if (g >= gt.contact0 && g < gt.stop0) {
+    if (ws.mode.contact_active[g - gt.contact0]) return false;
+    d = height(q, m.contacts[g - gt.contact0]);
+  } else if (g >= gt.stop0 && g < gt.foot) {
+    if (ws.mode.stops[g - gt.stop0] != StopState::free) return false;
+    d = stop_distance(m, q, g - gt.stop0);
+  } else if (g == gt.foot) {
+    if (ws.mode.foot_pinned) return false;
+    d = height(q, m.foot.point);
+  }
+  return d > 0;  // risen clear (the other way out of the band is a touch)
+}
+
+bool is_observer(const Workspace& ws, const HybridState& h, int g, const Eigen::VectorXd& q) {
+  return g == guard_table(*ws.model).apex || is_arming(ws, h, g, q);
+}
+
+namespace {
+
+void terminate(HybridState& h, Status s, std::string message) {
+  h.terminal = true;
+  h.status = s;
+  h.message = std::move(message);
+}
+
+void landing(HybridState& h, Result& r, const Workspace& ws, double t, const std::string& what) {
+  r.events.push_back({"land:" + what, t});
+  r.t_land = t;
+  if (ws.mode.epj == EpjState::open || ws.mode.epj == EpjState::at_stop)
+    terminate(h, Status::no_relock, "landed on " + what + " before the EPJ relocked");
+  else
+    terminate(h, Status::no_relock, "landed on " + what + " before the robot became rigid (a joint was still free)");
+}
+
+}  // namespace
+
+bool apply_reset(Workspace& ws, HybridState& h, int g, double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
+                 Result& r) {
+  const Model& m = *ws.model;
+  const GuardTable gt = guard_table(m);
+  Mode mode = ws.mode;
+  bool impact = false;
+  if (g == gt.apex) {
+    r.events.push_back({"apex", t});
+    return false;
+  }
+  if (is_arming(ws, h, g, q)) {
+    h.armed[g] = 1;
+    return false;
+  }
+  if (g == gt.epj) {
+    switch (mode.epj) {
+      case EpjState::shut:
+        mode.epj = EpjState::at_stop;
+        r.t_release = t;
+        r.events.push_back({"epj_release", t});
+        break;
+      case EpjState::at_stop:
+        mode.epj = EpjState::open;
+        r.events.push_back({"epj_open", t});
+        break;
+      case EpjState::open:
+        mode.epj = EpjState::relocked;
+        r.t_relock = t;
+        r.events.push_back({"epj_relock", t});
+        impact = true;
+        break;
+      case EpjState::relocked: break;
+    }
+  } else if (g >= gt.contact0 && g < gt.stop0) {
+    const int k = g - gt.contact0;
+    if (mode.contact_active[k]) {
+      mode.contact_active[k] = 0;
+      r.events.push_back({"lift:" + m.contacts[k].name, t});
+    } else if (h.airborne) {
+      landing(h, r, ws, t, m.contacts[k].name);
+      return false;
+    } else {
+      mode.contact_active[k] = 1;
+      r.events.push_back({"touch:" + m.contacts[k].name, t});
+      impact = true;
+    }
+  } else if (g >= gt.stop0 && g < gt.foot) {
+    const int s = g - gt.stop0;
+    if (mode.stops[s] == StopState::free) {
+      mode.stops[s] = m.stops[s].lock ? StopState::locked : StopState::at_stop;
+      r.events.push_back({"stop:" + m.stops[s].name, t});
+      impact = true;
+    } else if (mode.stops[s] == StopState::at_stop) {
+      mode.stops[s] = StopState::free;
+      r.events.push_back({"stop_release:" + m.stops[s].name, t});
+    }
+  } else if (g == gt.foot) {
+    if (mode.foot_pinned) {
+      mode.foot_pinned = false;
+      r.events.push_back({"foot_lift", t});
+    } else if (h.airborne) {
+      landing(h, r, ws, t, m.foot.point.name);
+      return false;
+    } else {
+      mode.foot_pinned = true;
+      mode.foot_anchor = Vec2(world_point(q, m.foot.point.body, m.foot.point.local).x(), 0.0);
+      r.events.push_back({"foot_touch", t});
+      impact = true;
+    }
+  } else if (g == gt.slip_forward || g == gt.slip_backward) {
+    r.events.push_back({"slip", t});
+    terminate(h, Status::slip, "the foot's ground reaction left the friction cone (mu = " + format_number(m.foot.mu) + ")");
+    return false;
+  }
+  (void)v;
+  ws.set_mode(mode);
+  return impact;
+}
+
+namespace {
+
+// Unilateral rows of the current mode and how to release each.
+struct Release {
+  int row = -1;
+  double value = 0;
+};
+
+// The most negative multiplier among the rows that may only push, if any is negative.
+Release most_pulling(const Workspace& ws) {
+  const RowLayout& L = ws.layout;
+  Release worst;
+  auto consider = [&](int row) {
+    if (row >= 0 && ws.lambda[row] < worst.value) worst = {row, ws.lambda[row]};
+  };
+  if (ws.mode.epj == EpjState::at_stop) consider(L.epj_row);
+  for (std::size_t s = 0; s < ws.mode.stops.size(); ++s)
+    if (ws.mode.stops[s] == StopState::at_stop) consider(L.stop_row[s]);
+  if (ws.mode.foot_pinned) consider(L.foot_row + 1);
+  for (int row : L.contact_row) consider(row);
+  return worst;
+}
+
+void release_row(Workspace& ws, int row, double t, Result& r) {
+  const Model& m = *ws.model;
+  const RowLayout& L = ws.layout;
+  Mode mode = ws.mode;
+  if (row == L.epj_row) {
+    mode.epj = EpjState::open;
+    r.events.push_back({"epj_open", t});
+  } else if (L.foot_row >= 0 && row == L.foot_row + 1) {
+    mode.foot_pinned = false;
+    r.events.push_back({"foot_lift", t});
+  } else {
+    for (std::size_t s = 0; s < L.stop_row.size(); ++s)
+      if (L.stop_row[s] == row) {
+        mode.stops[s] = StopState::free;
+        r.events.push_back({"stop_release:" + m.stops[s].name, t});
+      }
+    for (std::size_t k = 0; k < L.contact_row.size(); ++k)
+      if (L.contact_row[k] == row) {
+        mode.contact_active[k] = 0;
+        r.events.push_back({"lift:" + m.contacts[k].name, t});
+      }
+  }
+  ws.set_mode(mode);
+}
+
+}  // namespace
+
+void settle(Workspace& ws, HybridState& h, double t, Eigen::VectorXd& q, Eigen::VectorXd& v, bool impact, Result& r) {
+  const Model& m = *ws.model;
+  const int max_passes = 4 + 2 * static_cast<int>(m.contacts.size() + m.stops.size());
+  if (impact) {
+    const double ke_before = energy(m, q, v).kinetic;
+    const Eigen::VectorXd v_before = v;
+    for (int pass = 0; pass < max_passes; ++pass) {
+      v = v_before;
+      apply_impulse(ws, q, v);
+      const Release pull = most_pulling(ws);
+      if (pull.row < 0) break;
+      release_row(ws, pull.row, t, r);
+    }
+    r.energy_dissipated += ke_before - energy(m, q, v).kinetic;
+  }
+  for (int pass = 0; pass < max_passes; ++pass) {
+    if (!solve_dynamics(ws, q, v)) {
+      h.terminal = true;
+      h.status = Status::solver_failure;
+      h.message = "degenerate constraint set at t = " + format_number(t) + " (dependent constraint rows)";
+      return;
+    }
+    const Release pull = most_pulling(ws);
+    if (pull.row < 0) break;
+    release_row(ws, pull.row, t, r);
+  }
+}
+
+}  // namespace jumpsim

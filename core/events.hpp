@@ -1,0 +1,93 @@
+// The hybrid events as named guard/reset pairs (witness functions). Every guard is a
+// SUNDIALS root function that fires on a decreasing zero crossing; what it watches depends
+// on the mode:
+//
+//   guard         mode                      watches                      reset
+//   epj           switch shut               trigger joint angle (or t)   release: stop at phi0 (one-sided)
+//                 held at the stop          stop moment                  open: spring-loaded revolute
+//                 open                      phi - phi0                   relock: plastic impact, weld
+//   contact k     on the ground             normal force                 lift off
+//                 off the ground            height of the point          touch: plastic impact (landing once airborne)
+//   stop s        free                      distance to the limit        hit: plastic impact, lock or hold
+//                 held                      stop moment                  leave the stop
+//   foot          pinned                    normal force                 lift off (take-off once nothing else touches)
+//                 free                      height                       touch again / landing
+//   slip +/-      foot pinned               mu N -/+ T                   end the run: status slip
+//   apex          airborne                  CoM vertical velocity        record the apex (no reset)
+//
+// A distance guard (height of a point, distance to a stop, phi - phi0) is armed only once
+// the distance exceeds kArmDistance. Right after a reset releases it the distance is zero
+// (a contact lifts off with zero velocity and its height grows like t^3), and integration
+// error of ~1e-10 would fake a touchdown at once. While disarmed its guard is
+// (kArmDistance - d)(d + kPenetration): strictly positive after the reset, it fires when
+// the point has risen clear (then the guard arms, with value kArmDistance > 0) or when it
+// comes back down below -kPenetration (a grazing return, treated as a touch). Armed, the
+// guard is d itself, so a real touchdown is found exactly at d = 0.
+#pragma once
+
+#include "mode.hpp"
+#include "outputs.hpp"
+#include "workspace.hpp"
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace jumpsim {
+
+constexpr double kArmDistance = 1e-6;   // m or rad
+constexpr double kPenetration = 1e-8;   // m or rad
+
+struct GuardTable {
+  int epj = 0;
+  int contact0 = 1;
+  int stop0 = 0;
+  int foot = 0;
+  int slip_forward = 0, slip_backward = 0;
+  int apex = 0;
+  int count = 0;
+};
+GuardTable guard_table(const Model& model);
+
+// Run-level facts that are not constraints.
+struct HybridState {
+  bool airborne = false;        // no contact with the ground any more (take-off happened)
+  double trigger_sign = 1.0;    // makes the EPJ trigger guard positive at t = 0
+  std::vector<std::uint8_t> armed;  // per guard; meaningful for distance guards
+  bool terminal = false;
+  Status status = Status::ok;
+  std::string message;
+};
+
+// Guard values at (t, q, v). Solves the dynamics when a guard needs a constraint force.
+void evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
+                     double* out);
+
+// Arms every distance guard of the current mode whose distance is clear of zero and
+// disarms the others (after a reset, or at the start).
+void rearm_guards(const Workspace& ws, HybridState& h, const Eigen::VectorXd& q);
+
+// Guards that only observe: the apex, and a disarmed distance guard arming itself. They
+// change neither the mode nor the state, so integration carries on without a restart.
+bool is_observer(const Workspace& ws, const HybridState& h, int g, const Eigen::VectorXd& q);
+
+// Applies the reset of guard g at time t; returns true if it needs a plastic impact.
+// Appends the event to r.events. Observer guards (apex) only record.
+bool apply_reset(Workspace& ws, HybridState& h, int g, double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
+                 Result& r);
+
+// After a reset: a plastic impact on the new constraint set (if asked), then the force
+// check. Unilateral constraints whose impulse or force would pull are released, one at a
+// time, until every remaining one pushes. Updates v, the dissipated energy and the events.
+void settle(Workspace& ws, HybridState& h, double t, Eigen::VectorXd& q, Eigen::VectorXd& v, bool impact, Result& r);
+
+// The system's CoM, its velocity and the angular momentum about it.
+struct Momentum {
+  Vec2 com, com_velocity, linear;
+  double angular = 0;
+};
+Momentum momentum(const Model& model, const Eigen::VectorXd& q, const Eigen::VectorXd& v);
+
+}  // namespace jumpsim

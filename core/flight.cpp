@@ -1,0 +1,111 @@
+#include "flight.hpp"
+
+#include "kinematics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace jumpsim {
+
+namespace {
+
+Vec2 system_com(const Model& m, const Eigen::VectorXd& q) {
+  Vec2 c = Vec2::Zero();
+  for (std::size_t b = 0; b < m.bodies.size(); ++b) c += m.bodies[b].mass * body_com(q, static_cast<int>(b));
+  return c / m.total_mass();
+}
+
+}  // namespace
+
+Ballistic make_ballistic(const Model& m, double t0, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
+  Ballistic b;
+  b.t0 = t0;
+  b.q0 = q;
+  b.gravity = m.gravity;
+  b.com0 = system_com(m, q);
+  b.vcom0 = system_com(m, v);  // linear in the coordinates, so the same weights give the CoM velocity
+  // All bodies share one rate after the last lock; the mass-weighted mean is exact then and
+  // the best rigid estimate otherwise.
+  double L = 0, I = 0;
+  for (std::size_t i = 0; i < m.bodies.size(); ++i) {
+    const int k = static_cast<int>(i);
+    const Body& body = m.bodies[i];
+    const Vec2 r = body_com(q, k) - b.com0;
+    const Vec2 u = Vec2(v[3 * k], v[3 * k + 1]) - b.vcom0;
+    L += body.inertia * v[3 * k + 2] + body.mass * cross(r, u);
+    I += body.inertia + body.mass * r.squaredNorm();
+  }
+  b.omega = L / I;
+  return b;
+}
+
+Vec2 Ballistic::com_at(double t) const {
+  const double s = t - t0;
+  return com0 + vcom0 * s - Vec2(0.0, 0.5 * gravity * s * s);
+}
+
+void Ballistic::state_at(double t, Eigen::VectorXd& q, Eigen::VectorXd& v) const {
+  const double s = t - t0;
+  const Vec2 c = com_at(t);
+  const Vec2 vc = vcom0 - Vec2(0.0, gravity * s);
+  const int nb = static_cast<int>(q0.size() / 3);
+  q.resize(q0.size());
+  v.resize(q0.size());
+  for (int k = 0; k < nb; ++k) {
+    const Vec2 r = rotate(omega * s, body_com(q0, k) - com0);
+    q.segment<2>(3 * k) = c + r;
+    q[3 * k + 2] = q0[3 * k + 2] + omega * s;
+    v.segment<2>(3 * k) = vc + omega * perp(r);
+    v[3 * k + 2] = omega;
+  }
+}
+
+double Ballistic::apex_time() const { return t0 + std::max(0.0, vcom0.y() / gravity); }
+
+Touchdown find_touchdown(const Model& m, const Ballistic& b, double t_end) {
+  // Each contact point as (CoM offset at t0): y(t) = com_y(t) + [R(omega s) r0]_y.
+  struct Point {
+    int contact;
+    Vec2 r0;
+  };
+  std::vector<Point> pts;
+  auto add = [&](int contact, const BodyPoint& p) {
+    pts.push_back({contact, world_point(b.q0, p.body, p.local) - b.com0});
+  };
+  for (std::size_t k = 0; k < m.contacts.size(); ++k) add(static_cast<int>(k), m.contacts[k]);
+  add(-1, m.foot.point);
+
+  auto height = [&](const Point& p, double t) { return b.com_at(t).y() + rotate(b.omega * (t - b.t0), p.r0).y(); };
+  auto rate = [&](const Point& p, double t) {
+    return b.vcom0.y() - b.gravity * (t - b.t0) + b.omega * perp(rotate(b.omega * (t - b.t0), p.r0)).y();
+  };
+  auto bisect = [](auto&& f, double lo, double hi) {  // f(lo) > 0 >= f(hi)
+    for (int i = 0; i < 200 && hi - lo > 1e-15 * std::max(1.0, std::abs(hi)); ++i) {
+      const double mid = 0.5 * (lo + hi);
+      (f(mid) > 0 ? lo : hi) = mid;
+    }
+    return hi;
+  };
+
+  // A quarter of a degree of turn per interval keeps each height to one extremum per interval.
+  const double dt = std::min(1e-3, 0.005 / std::max(std::abs(b.omega), 1e-9));
+  Touchdown td;
+  for (double a = b.t0; a < t_end && !td.found; a += dt) {
+    const double c = std::min(a + dt, t_end);
+    for (const Point& p : pts) {
+      const double ya = height(p, a), yc = height(p, c);
+      double hit = -1;
+      if (ya > 0 && yc <= 0) {
+        hit = bisect([&](double t) { return height(p, t); }, a, c);
+      } else if (ya > 0 && yc > 0 && rate(p, a) < 0 && rate(p, c) > 0) {  // a dip inside the interval
+        const double tmin = bisect([&](double t) { return -rate(p, t); }, a, c);
+        if (height(p, tmin) <= 0) hit = bisect([&](double t) { return height(p, t); }, a, tmin);
+      }
+      if (hit >= 0 && (!td.found || hit < td.t)) td = {true, hit, p.contact};
+    }
+  }
+  return td;
+}
+
+}  // namespace jumpsim

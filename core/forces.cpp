@@ -1,0 +1,101 @@
+#include "forces.hpp"
+
+#include "kinematics.hpp"
+
+namespace jumpsim {
+
+namespace {
+
+void add_point_force(Eigen::VectorXd& f, int b, const Vec2& arm_world, const Vec2& force) {
+  f[3 * b] += force.x();
+  f[3 * b + 1] += force.y();
+  f[3 * b + 2] += cross(arm_world, force);
+}
+
+struct LinearElement {
+  int a, b;
+  Vec2 pa, pb;
+  double k, L0, c;
+};
+
+// Tension T = k (L - L0) + c dL/dt pulls a towards b and b towards a.
+double add_linear_spring(const LinearElement& s, const Eigen::VectorXd& q, const Eigen::VectorXd& v, Eigen::VectorXd& f,
+                         SpringState* state = nullptr) {
+  const Vec2 ra = arm(q, s.a, s.pa), rb = arm(q, s.b, s.pb);
+  const Vec2 d = body_com(q, s.b) + rb - body_com(q, s.a) - ra;
+  const double L = d.norm();
+  if (L <= 0) return 0;  // coincident ends: no direction, no force
+  const Vec2 u = d / L;
+  const double Ldot = u.dot(world_velocity(q, v, s.b, s.pb) - world_velocity(q, v, s.a, s.pa));
+  const double T = s.k * (L - s.L0) + s.c * Ldot;
+  add_point_force(f, s.a, ra, T * u);
+  add_point_force(f, s.b, rb, -T * u);
+  if (state) *state = {L, T};
+  return s.c * Ldot * Ldot;
+}
+
+LinearElement epj_element(const Model& m) {
+  return {m.epj.module, m.epj.body, epj_point_c(m), epj_point_d(m), m.epj.stiffness, m.epj.natural_length, m.epj.damping};
+}
+
+}  // namespace
+
+Vec2 epj_point_d(const Model& m) {
+  const Epj& e = m.epj;
+  return e.joint_point() + e.l_od * Vec2(std::cos(e.d_angle), std::sin(e.d_angle)) - m.bodies[e.body].com;
+}
+Vec2 epj_point_c(const Model& m) {
+  const Epj& e = m.epj;
+  return e.l_oc * Vec2(std::cos(e.d_angle + e.phi0), std::sin(e.d_angle + e.phi0)) - m.bodies[e.module].com;
+}
+
+double epj_phi(const Model& m, const Eigen::VectorXd& q) { return m.epj.phi0 + epj_opening(m, q); }
+
+double applied_forces(const Model& m, const Eigen::VectorXd& q, const Eigen::VectorXd& v, Eigen::VectorXd& f) {
+  f.setZero();
+  for (std::size_t b = 0; b < m.bodies.size(); ++b) f[3 * b + 1] = -m.bodies[b].mass * m.gravity;
+  double dissipation = 0;
+  for (const LinearSpring& s : m.springs)
+    dissipation += add_linear_spring({s.body_a, s.body_b, s.point_a, s.point_b, s.stiffness, s.natural_length, s.damping}, q, v, f);
+  dissipation += add_linear_spring(epj_element(m), q, v, f);
+  for (const TorsionSpring& s : m.torsion_springs) {
+    const Joint& j = m.joints[s.joint];
+    const double qdot = joint_rate(m, v, s.joint);
+    const double tau = s.preload + s.stiffness * (s.rest_angle - joint_angle(m, q, s.joint)) - s.damping * qdot;
+    f[3 * j.child + 2] += tau;
+    f[3 * j.parent + 2] -= tau;
+    dissipation += s.damping * qdot * qdot;
+  }
+  return dissipation;
+}
+
+SpringState epj_spring(const Model& m, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
+  Eigen::VectorXd scratch = Eigen::VectorXd::Zero(q.size());
+  SpringState s;
+  add_linear_spring(epj_element(m), q, v, scratch, &s);
+  return s;
+}
+
+Energy energy(const Model& m, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
+  Energy e;
+  for (std::size_t b = 0; b < m.bodies.size(); ++b) {
+    const Body& body = m.bodies[b];
+    e.kinetic += 0.5 * body.mass * (v[3 * b] * v[3 * b] + v[3 * b + 1] * v[3 * b + 1]) +
+                 0.5 * body.inertia * v[3 * b + 2] * v[3 * b + 2];
+    e.gravity += body.mass * m.gravity * q[3 * b + 1];
+  }
+  auto linear = [&](int a, const Vec2& pa, int b, const Vec2& pb, double k, double L0) {
+    const double L = (world_point(q, b, pb) - world_point(q, a, pa)).norm();
+    e.elastic += 0.5 * k * (L - L0) * (L - L0);
+  };
+  for (const LinearSpring& s : m.springs) linear(s.body_a, s.point_a, s.body_b, s.point_b, s.stiffness, s.natural_length);
+  linear(m.epj.module, epj_point_c(m), m.epj.body, epj_point_d(m), m.epj.stiffness, m.epj.natural_length);
+  for (const TorsionSpring& s : m.torsion_springs) {
+    // U with dU/dq = -(preload + k (rest - q)), zero at the rest angle.
+    const double x = joint_angle(m, q, s.joint) - s.rest_angle;
+    e.elastic += 0.5 * s.stiffness * x * x - s.preload * x;
+  }
+  return e;
+}
+
+}  // namespace jumpsim

@@ -1,0 +1,33 @@
+// Applied (non-constraint) generalised forces and the energies that go with them.
+#pragma once
+
+#include "model.hpp"
+
+#include <Eigen/Core>
+
+namespace jumpsim {
+
+// Generalised force f (size n: Fx, Fy, torque about the CoM for each body) from gravity and
+// every spring and damper; returns the power they dissipate (W, >= 0).
+double applied_forces(const Model& model, const Eigen::VectorXd& q, const Eigen::VectorXd& v, Eigen::VectorXd& f);
+
+struct Energy {
+  double kinetic = 0, gravity = 0, elastic = 0;
+  double total() const { return kinetic + gravity + elastic; }
+};
+Energy energy(const Model& model, const Eigen::VectorXd& q, const Eigen::VectorXd& v);
+
+// Tension (N) and length (m) of the EPJ spring CD.
+struct SpringState {
+  double length = 0, tension = 0;
+};
+SpringState epj_spring(const Model& model, const Eigen::VectorXd& q, const Eigen::VectorXd& v);
+
+// EPJ attachment points relative to the CoM of body (D) and module (C).
+Vec2 epj_point_d(const Model& model);
+Vec2 epj_point_c(const Model& model);
+
+// The EPJ angle phi (rad) between OD and OC, counter-clockwise from OD.
+double epj_phi(const Model& model, const Eigen::VectorXd& q);
+
+}  // namespace jumpsim

@@ -1,0 +1,523 @@
+#include "load.hpp"
+
+#include "assemble.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <set>
+#include <sstream>
+
+namespace jumpsim {
+
+using nlohmann::json;
+
+InputError::InputError(std::string file, std::string pointer, std::string what)
+    : std::runtime_error(file + ": " + (pointer.empty() ? std::string("/") : pointer) + ": " + what),
+      file_(std::move(file)), pointer_(std::move(pointer)), detail_(std::move(what)) {}
+
+json read_json_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path, "", "cannot open file");
+  try {
+    return json::parse(in);
+  } catch (const json::parse_error& e) {
+    throw InputError(path, "", std::string("invalid JSON: ") + e.what());
+  }
+}
+
+Override parse_override(const std::string& assignment, const std::string& file) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0 || assignment[0] != '/')
+    throw InputError(file, "", "--set expects /json/pointer=VALUE, got '" + assignment + "'");
+  Override o;
+  o.pointer = assignment.substr(0, eq);
+  try {
+    o.value = json::parse(assignment.substr(eq + 1));
+  } catch (const json::parse_error&) {
+    throw InputError(file, o.pointer, "--set value is not JSON: '" + assignment.substr(eq + 1) + "'");
+  }
+  return o;
+}
+
+void apply_override(json& document, const Override& o, const std::string& file) {
+  json::json_pointer ptr;
+  try {
+    ptr = json::json_pointer(o.pointer);
+  } catch (const json::exception&) {
+    throw InputError(file, o.pointer, "not a valid JSON pointer");
+  }
+  if (!document.contains(ptr)) throw InputError(file, o.pointer, "no such value in the model");
+  document[ptr] = o.value;
+}
+
+namespace {
+
+std::string type_name(const json& j) { return j.type_name(); }
+
+// Reads one JSON object, remembering which keys were used so that anything left over
+// (a misspelt key) is reported instead of silently ignored.
+class ObjectReader {
+ public:
+  ObjectReader(const json& j, std::string pointer, const std::string& file)
+      : j_(j), pointer_(std::move(pointer)), file_(file) {
+    if (!j.is_object()) fail("", "expected an object, got " + type_name(j));
+  }
+
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    throw InputError(file_, key.empty() ? pointer_ : pointer_ + "/" + key, what);
+  }
+  std::string at(const std::string& key) const { return pointer_ + "/" + key; }
+  bool has(const std::string& key) const { return j_.contains(key); }
+
+  const json& raw(const std::string& key) {
+    used_.insert(key);
+    if (!j_.contains(key)) fail(key, "missing required value");
+    return j_.at(key);
+  }
+  const json* optional(const std::string& key) {
+    used_.insert(key);
+    return j_.contains(key) ? &j_.at(key) : nullptr;
+  }
+
+  double number(const std::string& key) { return check_number(raw(key), key); }
+  double number(const std::string& key, double fallback) {
+    const json* v = optional(key);
+    return v ? check_number(*v, key) : fallback;
+  }
+  double positive(const std::string& key) {
+    const double v = number(key);
+    if (!(v > 0)) fail(key, "must be positive, got " + json(v).dump());
+    return v;
+  }
+  double positive(const std::string& key, double fallback) {
+    const double v = number(key, fallback);
+    if (!(v > 0)) fail(key, "must be positive, got " + json(v).dump());
+    return v;
+  }
+  double non_negative(const std::string& key, double fallback) {
+    const double v = number(key, fallback);
+    if (!(v >= 0)) fail(key, "must not be negative, got " + json(v).dump());
+    return v;
+  }
+  bool boolean(const std::string& key, bool fallback) {
+    const json* v = optional(key);
+    if (!v) return fallback;
+    if (!v->is_boolean()) fail(key, "expected a boolean, got " + type_name(*v));
+    return v->get<bool>();
+  }
+  std::string string(const std::string& key) {
+    const json& v = raw(key);
+    if (!v.is_string()) fail(key, "expected a string, got " + type_name(v));
+    return v.get<std::string>();
+  }
+  std::string string(const std::string& key, const std::string& fallback) {
+    return has(key) ? string(key) : (used_.insert(key), fallback);
+  }
+  Vec2 vec2(const std::string& key) { return check_vec2(raw(key), at(key)); }
+  Vec2 vec2(const std::string& key, const Vec2& fallback) {
+    const json* v = optional(key);
+    return v ? check_vec2(*v, at(key)) : fallback;
+  }
+  const json& array(const std::string& key, bool required = true) {
+    static const json empty = json::array();
+    const json* v = required ? &raw(key) : optional(key);
+    if (!v) return empty;
+    if (!v->is_array()) fail(key, "expected an array, got " + type_name(*v));
+    return *v;
+  }
+
+  Vec2 check_vec2(const json& v, const std::string& pointer) const {
+    if (!v.is_array() || v.size() != 2 || !v[0].is_number() || !v[1].is_number())
+      throw InputError(file_, pointer, "expected [x, y] (two numbers)");
+    const Vec2 p(v[0].get<double>(), v[1].get<double>());
+    if (!std::isfinite(p.x()) || !std::isfinite(p.y())) throw InputError(file_, pointer, "must be finite");
+    return p;
+  }
+
+  void finish() const {
+    for (const auto& [key, value] : j_.items())
+      if (!used_.count(key)) fail(key, "unknown key");
+  }
+
+ private:
+  double check_number(const json& v, const std::string& key) const {
+    // nlohmann parses NaN/Infinity as invalid JSON, but --set or a library caller can still
+    // hand us a non-finite double, and a huge literal overflows to infinity.
+    if (!v.is_number()) fail(key, "expected a number, got " + type_name(v));
+    const double d = v.get<double>();
+    if (!std::isfinite(d)) fail(key, "must be finite");
+    return d;
+  }
+
+  const json& j_;
+  std::string pointer_;
+  const std::string& file_;
+  std::set<std::string> used_;
+};
+
+std::string index_pointer(const std::string& base, std::size_t i) { return base + "/" + std::to_string(i); }
+
+class ModelBuilder {
+ public:
+  ModelBuilder(const json& doc, const std::string& file) : doc_(doc), file_(file) {}
+
+  Model build() {
+    ObjectReader root(doc_, "", file_);
+    model_.source = file_;
+    model_.document = doc_;
+    root.string("name", "");
+    root.string("description", "");
+    model_.gravity = root.positive("gravity", 9.81);
+    read_bodies(root);
+    read_joints(root);
+    read_epj(root);
+    read_couplings(root);
+    read_springs(root);
+    read_torsion_springs(root);
+    read_stops(root);
+    read_ground(root);
+    read_solver(root);
+    read_outputs(root);
+    root.finish();
+    check_tree();
+    model_.initial_q = assemble_initial_pose(model_);
+    return std::move(model_);
+  }
+
+ private:
+  int body_ref(ObjectReader& r, const std::string& key) {
+    const std::string name = r.string(key);
+    const int i = model_.body_index(name);
+    if (i < 0) r.fail(key, "no body named '" + name + "'");
+    return i;
+  }
+  int joint_ref(ObjectReader& r, const std::string& key) {
+    const std::string name = r.string(key);
+    const int i = model_.joint_index(name);
+    if (i < 0) r.fail(key, "no joint named '" + name + "'");
+    return i;
+  }
+  // A point on a body: a named point of that body, or [x, y] in its frame.
+  Vec2 point_on(ObjectReader& r, const std::string& key, int body) {
+    const json& v = r.raw(key);
+    if (v.is_string()) {
+      const Body& b = model_.bodies[body];
+      for (const auto& p : b.points)
+        if (p.name == v.get<std::string>()) return p.local;
+      r.fail(key, "body '" + b.name + "' has no point named '" + v.get<std::string>() + "'");
+    }
+    return r.check_vec2(v, r.at(key));
+  }
+  // "body.point" -> a point relative to that body's CoM.
+  BodyPoint body_point(ObjectReader& r, const std::string& key) { return body_point_at(r.raw(key), r.at(key)); }
+  BodyPoint body_point_at(const json& v, const std::string& pointer) {
+    if (!v.is_string()) throw InputError(file_, pointer, "expected \"body.point\", got " + type_name(v));
+    const std::string ref = v.get<std::string>();
+    const auto dot = ref.find('.');
+    if (dot == std::string::npos) throw InputError(file_, pointer, "expected \"body.point\", got '" + ref + "'");
+    BodyPoint bp;
+    bp.name = ref;
+    bp.body = model_.body_index(ref.substr(0, dot));
+    if (bp.body < 0) throw InputError(file_, pointer, "no body named '" + ref.substr(0, dot) + "'");
+    const Body& b = model_.bodies[bp.body];
+    for (const auto& p : b.points)
+      if (p.name == ref.substr(dot + 1)) {
+        bp.local = p.local - b.com;
+        return bp;
+      }
+    throw InputError(file_, pointer, "body '" + b.name + "' has no point named '" + ref.substr(dot + 1) + "'");
+  }
+  Vec2 rel(int body, const Vec2& p) const { return p - model_.bodies[body].com; }
+
+  void read_bodies(ObjectReader& root) {
+    const json& arr = root.array("bodies");
+    if (arr.empty()) root.fail("bodies", "at least one body is required");
+    std::set<std::string> names;
+    for (std::size_t i = 0; i < arr.size(); ++i) {
+      ObjectReader r(arr[i], index_pointer("/bodies", i), file_);
+      Body b;
+      b.name = r.string("name");
+      if (b.name.empty() || b.name.find('.') != std::string::npos) r.fail("name", "must be non-empty and contain no '.'");
+      if (!names.insert(b.name).second) r.fail("name", "duplicate body name '" + b.name + "'");
+      b.mass = r.positive("mass");
+      b.inertia = r.positive("inertia");
+      b.com = r.vec2("com");
+      if (const json* pts = r.optional("points")) {
+        ObjectReader pr(*pts, r.at("points"), file_);
+        for (const auto& [name, value] : pts->items()) {
+          b.points.push_back({name, pr.vec2(name)});
+        }
+        pr.finish();
+      }
+      const json& outline = r.array("outline", false);
+      for (std::size_t k = 0; k < outline.size(); ++k)
+        b.outline.push_back(r.check_vec2(outline[k], index_pointer(r.at("outline"), k)));
+      r.finish();
+      model_.bodies.push_back(std::move(b));
+    }
+  }
+
+  void read_joints(ObjectReader& root) {
+    const json& arr = root.array("joints", false);
+    std::set<std::string> names{"epj"};
+    for (std::size_t i = 0; i < arr.size(); ++i) {
+      ObjectReader r(arr[i], index_pointer("/joints", i), file_);
+      Joint j;
+      j.name = r.string("name");
+      if (!names.insert(j.name).second) r.fail("name", "duplicate joint name '" + j.name + "' ('epj' is reserved)");
+      const std::string type = r.string("type", "revolute");
+      if (type != "revolute") r.fail("type", "unknown joint type '" + type + "' (known: revolute)");
+      j.parent = body_ref(r, "parent");
+      j.child = body_ref(r, "child");
+      if (j.parent == j.child) r.fail("child", "a joint needs two different bodies");
+      j.parent_point = rel(j.parent, point_on(r, "parent_point", j.parent));
+      j.child_point = rel(j.child, point_on(r, "child_point", j.child));
+      if (r.has("angle")) {
+        j.has_initial_angle = true;
+        j.initial_angle = r.number("angle");
+      }
+      r.finish();
+      model_.joints.push_back(std::move(j));
+    }
+  }
+
+  void read_epj(ObjectReader& root) {
+    ObjectReader r(root.raw("epj"), "/epj", file_);
+    Epj& e = model_.epj;
+    e.enabled = r.boolean("enabled", true);
+    e.body = body_ref(r, "body");
+    e.module = body_ref(r, "module");
+    if (e.body == e.module) r.fail("module", "the EPJ joins two different bodies");
+    e.joint_x = r.number("joint_x");
+    e.joint_y = r.number("joint_y");
+    e.stiffness = r.positive("stiffness");
+    e.natural_length = r.positive("natural_length");
+    e.damping = r.non_negative("damping", 0.0);
+    e.l_oc = r.positive("l_oc");
+    e.l_od = r.positive("l_od");
+    e.d_angle = r.number("d_angle");
+    e.phi0 = r.number("phi0");
+    if (!(e.phi0 > 0 && e.phi0 < M_PI)) r.fail("phi0", "must lie in (0, pi): the angle between OC and OD");
+    ObjectReader t(r.raw("release"), "/epj/release", file_);
+    if (t.has("time") == t.has("joint")) t.fail("", "give either \"joint\" and \"angle\", or \"time\"");
+    if (t.has("time")) {
+      e.release.time = t.non_negative("time", 0.0);
+    } else {
+      e.release.joint = joint_ref(t, "joint");
+      e.release.angle = t.number("angle");
+    }
+    t.finish();
+    r.finish();
+    Joint j;
+    j.name = "epj";
+    j.parent = e.body;
+    j.child = e.module;
+    j.parent_point = rel(e.body, e.joint_point());
+    j.child_point = rel(e.module, Vec2::Zero());
+    j.has_initial_angle = true;  // shut: module frame aligned with the body frame
+    j.initial_angle = 0.0;
+    model_.epj_joint = static_cast<int>(model_.joints.size());
+    model_.joints.push_back(j);
+  }
+
+  void read_couplings(ObjectReader& root) {
+    const json& arr = root.array("couplings", false);
+    for (std::size_t i = 0; i < arr.size(); ++i) {
+      ObjectReader r(arr[i], index_pointer("/couplings", i), file_);
+      Coupling c;
+      c.name = r.string("name");
+      c.joint = joint_ref(r, "joint");
+      c.driver = joint_ref(r, "driver");
+      if (c.joint == c.driver) r.fail("driver", "a coupling needs two different joints");
+      if (c.joint == model_.epj_joint || c.driver == model_.epj_joint) r.fail("joint", "the EPJ cannot be coupled");
+      c.ratio = r.number("ratio");
+      c.offset = r.number("offset", 0.0);
+      if (model_.joints[c.joint].has_initial_angle)
+        r.fail("joint", "joint '" + model_.joints[c.joint].name + "' is coupled: its angle follows the driver, remove its \"angle\"");
+      r.finish();
+      model_.couplings.push_back(c);
+    }
+  }
+
+  void read_springs(ObjectReader& root) {
+    const json& arr = root.array("springs", false);
+    for (std::size_t i = 0; i < arr.size(); ++i) {
+      ObjectReader r(arr[i], index_pointer("/springs", i), file_);
+      LinearSpring s;
+      s.name = r.string("name");
+      const BodyPoint a = body_point(r, "a"), b = body_point(r, "b");
+      if (a.body == b.body) r.fail("b", "a spring needs two different bodies");
+      s.body_a = a.body;
+      s.body_b = b.body;
+      s.point_a = a.local;
+      s.point_b = b.local;
+      s.stiffness = r.positive("stiffness");
+      s.natural_length = r.non_negative("natural_length", 0.0);
+      s.damping = r.non_negative("damping", 0.0);
+      r.finish();
+      model_.springs.push_back(s);
+    }
+  }
+
+  void read_torsion_springs(ObjectReader& root) {
+    const json& arr = root.array("torsion_springs", false);
+    for (std::size_t i = 0; i < arr.size(); ++i) {
+      ObjectReader r(arr[i], index_pointer("/torsion_springs", i), file_);
+      TorsionSpring s;
+      s.name = r.string("name");
+      s.joint = joint_ref(r, "joint");
+      s.stiffness = r.positive("stiffness");
+      s.rest_angle = r.number("rest_angle");
+      s.preload = r.number("preload", 0.0);
+      s.damping = r.non_negative("damping", 0.0);
+      r.finish();
+      model_.torsion_springs.push_back(s);
+    }
+  }
+
+  void read_stops(ObjectReader& root) {
+    const json& arr = root.array("stops", false);
+    for (std::size_t i = 0; i < arr.size(); ++i) {
+      ObjectReader r(arr[i], index_pointer("/stops", i), file_);
+      JointStop s;
+      s.name = r.string("name");
+      s.joint = joint_ref(r, "joint");
+      if (s.joint == model_.epj_joint) r.fail("joint", "the EPJ's stop is its switch (phi0)");
+      if (r.has("max") == r.has("min")) r.fail("", "give exactly one of \"max\" or \"min\"");
+      s.side = r.has("max") ? +1 : -1;
+      s.limit = r.has("max") ? r.number("max") : r.number("min");
+      s.lock = r.boolean("lock", true);
+      r.finish();
+      model_.stops.push_back(s);
+    }
+  }
+
+  void read_ground(ObjectReader& root) {
+    ObjectReader r(root.raw("ground"), "/ground", file_);
+    model_.foot.point = body_point(r, "foot");
+    model_.foot.mu = r.positive("mu", 0.8);
+    model_.ground_x_foot = r.number("foot_x", 0.0);
+    // Every outline vertex can touch the ground; so can the foot after take-off.
+    for (std::size_t b = 0; b < model_.bodies.size(); ++b) {
+      const Body& body = model_.bodies[b];
+      for (std::size_t k = 0; k < body.outline.size(); ++k)
+        add_contact({body.name + ".outline[" + std::to_string(k) + "]", static_cast<int>(b), body.outline[k] - body.com});
+    }
+    const json& initial = r.array("initial_contacts", false);
+    for (std::size_t i = 0; i < initial.size(); ++i) {
+      const std::string at = index_pointer(r.at("initial_contacts"), i);
+      const int c = add_contact(body_point_at(initial[i], at));
+      if (c < 0) throw InputError(file_, at, "the foot is always on the ground at t = 0; list other points here");
+      for (int other : model_.initial_contacts)
+        if (other == c) throw InputError(file_, at, "listed twice");
+      model_.initial_contacts.push_back(c);
+    }
+    r.finish();
+  }
+
+  int add_contact(const BodyPoint& p) {
+    // The foot is its own contact (pinned in stance, then a free point); a vertex on it would
+    // sit at zero height through the whole stance.
+    const BodyPoint& f = model_.foot.point;
+    if (f.body == p.body && (f.local - p.local).norm() < 1e-12) return -1;
+    for (std::size_t c = 0; c < model_.contacts.size(); ++c)
+      if (model_.contacts[c].body == p.body && (model_.contacts[c].local - p.local).norm() < 1e-12) return static_cast<int>(c);
+    model_.contacts.push_back(p);
+    return static_cast<int>(model_.contacts.size()) - 1;
+  }
+
+  void read_solver(ObjectReader& root) {
+    const json* j = root.optional("solver");
+    if (!j) return;
+    ObjectReader r(*j, "/solver", file_);
+    SolverSettings& s = model_.solver;
+    s.rtol = r.positive("rtol", s.rtol);
+    s.atol_position = r.positive("atol_position", s.atol_position);
+    s.atol_velocity = r.positive("atol_velocity", s.atol_velocity);
+    s.t_max = r.positive("t_max", s.t_max);
+    s.max_step = r.non_negative("max_step", s.max_step);
+    s.max_steps = static_cast<long>(r.positive("max_steps", static_cast<double>(s.max_steps)));
+    s.projection_tol = r.positive("projection_tol", s.projection_tol);
+    r.finish();
+  }
+
+  void read_outputs(ObjectReader& root) {
+    model_.outputs.body = model_.epj.body;
+    model_.outputs.leg = model_.epj.module;
+    const json* j = root.optional("outputs");
+    if (!j) return;
+    ObjectReader r(*j, "/outputs", file_);
+    if (r.has("body")) model_.outputs.body = body_ref(r, "body");
+    if (r.has("leg")) model_.outputs.leg = body_ref(r, "leg");
+    model_.outputs.trajectory_step = r.positive("trajectory_step", model_.outputs.trajectory_step);
+    r.finish();
+  }
+
+  // The joints must connect every body into one tree: the initial pose is built along it,
+  // and a body joined to nothing would fall through the ground unseen.
+  void check_tree() {
+    const std::size_t n = model_.bodies.size();
+    std::vector<int> parent_of(n, -1);
+    for (std::size_t i = 0; i < model_.joints.size(); ++i) {
+      const Joint& j = model_.joints[i];
+      if (parent_of[j.child] >= 0)
+        throw InputError(file_, i == static_cast<std::size_t>(model_.epj_joint) ? "/epj/module" : index_pointer("/joints", i) + "/child",
+                         "body '" + model_.bodies[j.child].name + "' is already the child of another joint (joints must form a tree)");
+      parent_of[j.child] = static_cast<int>(i);
+    }
+    int roots = 0;
+    for (std::size_t b = 0; b < n; ++b) roots += parent_of[b] < 0;
+    if (roots != 1) throw InputError(file_, "/joints", "joints must connect all bodies into one tree with one root, found " + std::to_string(roots) + " roots");
+    for (std::size_t b = 0; b < n; ++b) {  // no cycles: walking up from any body reaches the root
+      int cur = static_cast<int>(b);
+      for (std::size_t steps = 0; parent_of[cur] >= 0; ++steps) {
+        if (steps > n) throw InputError(file_, "/joints", "joints form a cycle");
+        cur = model_.joints[parent_of[cur]].parent;
+      }
+    }
+  }
+
+  const json& doc_;
+  const std::string& file_;
+  Model model_;
+};
+
+}  // namespace
+
+double Model::total_mass() const {
+  double m = 0;
+  for (const auto& b : bodies) m += b.mass;
+  return m;
+}
+
+int Model::body_index(const std::string& name) const {
+  for (std::size_t i = 0; i < bodies.size(); ++i)
+    if (bodies[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+int Model::joint_index(const std::string& name) const {
+  for (std::size_t i = 0; i < joints.size(); ++i)
+    if (joints[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+Model load_model(const json& document, const std::string& file) {
+  try {
+    return ModelBuilder(document, file).build();
+  } catch (const InputError&) {
+    throw;
+  } catch (const json::exception& e) {  // a type error we did not anticipate is still the user's
+    throw InputError(file, "", std::string("malformed model: ") + e.what());
+  }
+}
+
+Model load_model_file(const std::string& path, const std::vector<Override>& overrides) {
+  json doc = read_json_file(path);
+  for (const auto& o : overrides) apply_override(doc, o, path);
+  return load_model(doc, path);
+}
+
+}  // namespace jumpsim

@@ -1,0 +1,80 @@
+// What a simulation reports: the result record (summary, JSON) and trajectory samples (CSV).
+#pragma once
+
+#include "model.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <limits>
+#include <ostream>
+#include <string>
+#include <vector>
+
+namespace jumpsim {
+
+// A physically failed run is a result with a status, never an error.
+enum class Status { ok, no_takeoff, slip, no_relock, timeout, solver_failure };
+const char* status_name(Status s);
+
+struct EventRecord {
+  std::string name;
+  double t = 0;
+};
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+struct Result {
+  Status status = Status::ok;
+  std::string message;
+
+  double omega_final = kNaN;          // rad/s, rigid-body rate after the last lock
+  double omega_takeoff_body = kNaN;   // rad/s, Model::outputs.body at take-off
+  double omega_takeoff_leg = kNaN;    // rad/s, Model::outputs.leg at take-off
+  std::vector<double> omega_takeoff_bodies;  // per body, rad/s
+  double jump_height = kNaN;          // m, max CoM height - initial CoM height
+  double apex_height = kNaN;          // m, max CoM height above the ground
+  double jump_distance = kNaN;        // m, CoM x at landing - initial CoM x
+  double landing_pitch = kNaN;        // rad, body pitch at touchdown - initial pitch
+  double t_release = kNaN, t_takeoff = kNaN, t_relock = kNaN, t_apex = kNaN, t_land = kNaN;  // s
+  double angular_momentum_takeoff = kNaN;  // kg m^2/s, about the system CoM
+  double energy_stored = kNaN;             // J, elastic energy at t = 0
+  double energy_kinetic_takeoff = kNaN;    // J
+  double energy_dissipated = 0;            // J, impacts and dampers
+  double energy_drift = 0;                 // J, |E + dissipated - E0| at the end (a check)
+  double max_constraint_residual = 0;      // m or rad, worst drift seen at the end of a phase
+  std::vector<EventRecord> events;
+  long rhs_evaluations = 0, steps = 0;
+};
+
+nlohmann::json result_to_json(const Model& model, const Result& r);
+void print_summary(std::ostream& out, const Model& model, const Result& r);
+
+// One row of a trajectory.
+struct Sample {
+  double t = 0;
+  const char* phase = "";
+  const Eigen::VectorXd* q = nullptr;
+  const Eigen::VectorXd* v = nullptr;
+  Vec2 com, com_velocity;
+  double phi = 0;
+  Vec2 ground_reaction = Vec2::Zero();  // N, on the foot (zero once it is off the ground)
+  double spring_force = 0;              // N, EPJ spring tension
+  double energy = 0;                    // J, kinetic + gravity + elastic
+  double angular_momentum = 0;          // kg m^2/s about the CoM
+};
+
+class TrajectoryWriter {
+ public:
+  TrajectoryWriter(std::ostream& out, const Model& model);
+  void write(const Sample& s);
+
+ private:
+  std::ostream& out_;
+  const Model& model_;
+};
+
+// Shortest text that reads back as the same double ("nan" for NaN).
+std::string format_number(double x);
+
+}  // namespace jumpsim

@@ -1,0 +1,396 @@
+#include "simulate.hpp"
+
+#include "dynamics.hpp"
+#include "integrator.hpp"
+#include "events.hpp"
+#include "flight.hpp"
+#include "forces.hpp"
+#include "kinematics.hpp"
+
+#include <cvode/cvode.h>
+#include <cvode/cvode_proj.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace jumpsim {
+
+
+
+namespace {
+
+void check(int flag, const char* function) {
+  if (flag < 0)
+    throw std::runtime_error(std::string(function) + " failed: " + CVodeGetReturnFlagName(flag));
+}
+
+Workspace& workspace_of(void* user) { return *static_cast<Integrator*>(user)->ws; }
+
+void load_state(Workspace& ws, const double* y) {
+  ws.q = Eigen::Map<const Eigen::VectorXd>(y, ws.n);
+  ws.v = Eigen::Map<const Eigen::VectorXd>(y + ws.n, ws.n);
+}
+
+int rhs(realtype, N_Vector y, N_Vector ydot, void* user) {
+  Workspace& ws = workspace_of(user);
+  load_state(ws, N_VGetArrayPointer(y));
+  if (!solve_dynamics(ws, ws.q, ws.v)) return 1;  // recoverable: CVODE retries with a smaller step
+  double* out = N_VGetArrayPointer(ydot);
+  Eigen::Map<Eigen::VectorXd>(out, ws.n) = ws.v;
+  Eigen::Map<Eigen::VectorXd>(out + ws.n, ws.n) = ws.a;
+  out[2 * ws.n] = ws.dissipation;
+  return 0;
+}
+
+int root_fn(realtype t, N_Vector y, realtype* g, void* user) {
+  Workspace& ws = workspace_of(user);
+  load_state(ws, N_VGetArrayPointer(y));
+  evaluate_guards(ws, *static_cast<Integrator*>(user)->hybrid, t, ws.q, ws.v, g);
+  return 0;
+}
+
+int project_fn(realtype, N_Vector ycur, N_Vector corr, realtype, N_Vector err, void* user) {
+  Workspace& ws = workspace_of(user);
+  const double* y = N_VGetArrayPointer(ycur);
+  load_state(ws, y);
+  Eigen::VectorXd& q = ws.dq;  // projected positions, in preallocated scratch
+  q = ws.q;
+  project_positions(ws, q, ws.integrator->proj_tol);
+  project_velocities(ws, q, ws.v);
+  double* c = N_VGetArrayPointer(corr);
+  for (int i = 0; i < ws.n; ++i) {
+    c[i] = q[i] - y[i];
+    c[ws.n + i] = ws.v[i] - y[ws.n + i];
+  }
+  c[2 * ws.n] = 0;
+  if (err) {
+    double* e = N_VGetArrayPointer(err);
+    project_tangent(ws, Eigen::Map<Eigen::VectorXd>(e, ws.n));
+    project_tangent(ws, Eigen::Map<Eigen::VectorXd>(e + ws.n, ws.n));
+  }
+  return 0;
+}
+
+// One-time CVODE set-up for this workspace's model (the sizes never change).
+void create_integrator(Workspace& ws, const Model& m) {
+  auto integ = std::make_unique<Integrator>();
+  Integrator& I = *integ;
+  I.ws = &ws;
+  I.n = 2 * ws.n + 1;  // q, v, dissipated energy
+  check(SUNContext_Create(nullptr, &I.ctx), "SUNContext_Create");
+  I.y = N_VNew_Serial(I.n, I.ctx);
+  I.atol = N_VNew_Serial(I.n, I.ctx);
+  if (!I.y || !I.atol) throw std::runtime_error("N_VNew_Serial failed");
+  N_VConst(0.0, I.y);
+  I.mem = CVodeCreate(CV_BDF, I.ctx);
+  if (!I.mem) throw std::runtime_error("CVodeCreate failed");
+  check(CVodeInit(I.mem, rhs, 0.0, I.y), "CVodeInit");
+  check(CVodeSetUserData(I.mem, &I), "CVodeSetUserData");
+  I.J = SUNDenseMatrix(I.n, I.n, I.ctx);
+  I.ls = SUNLinSol_Dense(I.y, I.J, I.ctx);
+  if (!I.J || !I.ls) throw std::runtime_error("SUNDenseMatrix/SUNLinSol_Dense failed");
+  check(CVodeSetLinearSolver(I.mem, I.ls, I.J), "CVodeSetLinearSolver");
+  check(CVodeSetProjFn(I.mem, project_fn), "CVodeSetProjFn");
+  const GuardTable gt = guard_table(m);
+  I.roots.assign(gt.count, 0);
+  check(CVodeRootInit(I.mem, gt.count, root_fn), "CVodeRootInit");
+  std::vector<int> direction(gt.count, -1);  // every guard fires on a decreasing crossing
+  check(CVodeSetRootDirection(I.mem, direction.data()), "CVodeSetRootDirection");
+  check(CVodeSetNoInactiveRootWarn(I.mem), "CVodeSetNoInactiveRootWarn");
+  ws.integrator = std::move(integ);
+}
+
+void configure(Integrator& I, const Model& m, double scale) {
+  const SolverSettings& s = m.solver;
+  const int n = (I.n - 1) / 2;
+  double* a = N_VGetArrayPointer(I.atol);
+  for (int i = 0; i < n; ++i) {
+    a[i] = s.atol_position * scale;
+    a[n + i] = s.atol_velocity * scale;
+  }
+  a[2 * n] = 1e-9 * scale;
+  I.proj_tol = s.projection_tol;
+  check(CVodeSVtolerances(I.mem, s.rtol * scale, I.atol), "CVodeSVtolerances");
+  check(CVodeSetMaxNumSteps(I.mem, s.max_steps), "CVodeSetMaxNumSteps");
+  check(CVodeSetMaxStep(I.mem, s.max_step), "CVodeSetMaxStep");
+  check(CVodeSetStopTime(I.mem, s.t_max), "CVodeSetStopTime");
+}
+
+const char* phase_name(const Mode& mode, bool rigid) {
+  if (mode.foot_pinned) return "stance";
+  if (mode.on_ground()) return "contact";
+  return rigid ? "rigid_flight" : "flight";
+}
+
+// Everything a run carries from phase to phase.
+class Run {
+ public:
+  Run(const Model& m, Workspace& ws, const SimulationOptions& opt) : m_(m), ws_(ws), opt_(opt) {}
+
+  Result execute();
+
+ private:
+  void sample(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v, bool rigid);
+  void track_height(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v);
+  void record_takeoff(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v);
+  void after_reset(double t, Eigen::VectorXd& q, Eigen::VectorXd& v, bool impact);
+  bool integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v);
+  void ballistic_finish(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v);
+  void finish(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v);
+  bool rigid(const Eigen::VectorXd& q) const { return free_dof(ws_, q, ws_.layout.internal_rows) == 3; }
+
+  const Model& m_;
+  Workspace& ws_;
+  const SimulationOptions& opt_;
+  HybridState h_;
+  Result r_;
+  double e0_ = 0, com_y0_ = 0, com_x0_ = 0, pitch0_ = 0, max_com_y_ = -1e300;
+  double next_sample_ = 0;
+  Eigen::VectorXd q0_;
+};
+
+void Run::sample(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v, bool is_rigid) {
+  if (!opt_.trajectory) return;
+  Sample s;
+  s.t = t;
+  s.phase = phase_name(ws_.mode, is_rigid);
+  s.q = &q;
+  s.v = &v;
+  const Momentum p = momentum(m_, q, v);
+  s.com = p.com;
+  s.com_velocity = p.com_velocity;
+  s.angular_momentum = p.angular;
+  s.phi = epj_phi(m_, q);
+  if (ws_.mode.foot_pinned && solve_dynamics(ws_, q, v))
+    s.ground_reaction = ws_.lambda.segment<2>(ws_.layout.foot_row);
+  s.spring_force = epj_spring(m_, q, v).tension;
+  s.energy = energy(m_, q, v).total();
+  opt_.trajectory->write(s);
+}
+
+void Run::track_height(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
+  const Momentum p = momentum(m_, q, v);
+  if (p.com.y() > max_com_y_) {
+    max_com_y_ = p.com.y();
+    if (h_.airborne) r_.t_apex = t;
+  }
+}
+
+void Run::record_takeoff(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
+  h_.airborne = true;
+  r_.t_takeoff = t;
+  r_.events.push_back({"takeoff", t});
+  r_.omega_takeoff_bodies.resize(m_.bodies.size());
+  for (std::size_t b = 0; b < m_.bodies.size(); ++b) r_.omega_takeoff_bodies[b] = v[3 * b + 2];
+  r_.omega_takeoff_body = v[3 * m_.outputs.body + 2];
+  r_.omega_takeoff_leg = v[3 * m_.outputs.leg + 2];
+  r_.angular_momentum_takeoff = momentum(m_, q, v).angular;
+  r_.energy_kinetic_takeoff = energy(m_, q, v).kinetic;
+}
+
+// The caller has sampled the state before the reset.
+void Run::after_reset(double t, Eigen::VectorXd& q, Eigen::VectorXd& v, bool impact) {
+  settle(ws_, h_, t, q, v, impact, r_);
+  if (h_.terminal) return;
+  // A touch found in the disarmed band sits up to kPenetration below its new constraint.
+  project_positions(ws_, q, ws_.integrator->proj_tol);
+  project_velocities(ws_, q, v);
+  rearm_guards(ws_, h_, q);
+  if (!h_.airborne && !ws_.mode.on_ground()) record_takeoff(t, q, v);
+  track_height(t, q, v);
+  if (opt_.trajectory) sample(t, q, v, h_.airborne && rigid(q));
+}
+
+// Integrates until a guard fires (true) or the run ends (false).
+bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
+  Integrator& I = *ws_.integrator;
+  double* y = N_VGetArrayPointer(I.y);
+  Eigen::Map<Eigen::VectorXd>(y, ws_.n) = q;
+  Eigen::Map<Eigen::VectorXd>(y + ws_.n, ws_.n) = v;
+  y[2 * ws_.n] = r_.energy_dissipated;
+  if (!I.initialized) {
+    configure(I, m_, opt_.tolerance_scale);
+    I.initialized = true;
+  }
+  check(CVodeReInit(I.mem, t, I.y), "CVodeReInit");
+  I.hybrid = &h_;
+  const double t_max = m_.solver.t_max;
+  for (;;) {
+    const double tout = opt_.trajectory ? std::min(next_sample_, t_max) : t_max;
+    double t_reached = t;
+    const int flag = CVode(I.mem, tout, I.y, &t_reached, CV_NORMAL);
+    long steps = 0, nfe = 0, nfe_ls = 0;
+    CVodeGetNumSteps(I.mem, &steps);
+    t = t_reached;
+    q = Eigen::Map<const Eigen::VectorXd>(y, ws_.n);
+    v = Eigen::Map<const Eigen::VectorXd>(y + ws_.n, ws_.n);
+    r_.energy_dissipated = y[2 * ws_.n];
+    if (flag < 0) {
+      h_.terminal = true;
+      h_.status = Status::solver_failure;
+      h_.message = std::string("CVode: ") + CVodeGetReturnFlagName(flag) + " at t = " + format_number(t);
+      r_.steps += steps;
+      return false;
+    }
+    if (flag == CV_ROOT_RETURN) {
+      CVodeGetNumRhsEvals(I.mem, &nfe);
+      CVodeGetNumLinRhsEvals(I.mem, &nfe_ls);
+      check(CVodeGetRootInfo(I.mem, I.roots.data()), "CVodeGetRootInfo");
+      // The interpolated root state is within tolerance of the manifold; put it exactly on it.
+      r_.max_constraint_residual = std::max(r_.max_constraint_residual, project_positions(ws_, q, 0.0, 0));
+      project_positions(ws_, q, I.proj_tol);
+      project_velocities(ws_, q, v);
+      const GuardTable gt = guard_table(m_);
+      bool any_reset = false, impact = false;
+      bool sampled = false;
+      for (int g = 0; g < gt.count && !h_.terminal; ++g) {
+        if (I.roots[g] == 0) continue;
+        if (is_observer(ws_, h_, g, q)) {
+          apply_reset(ws_, h_, g, t, q, v, r_);
+          track_height(t, q, v);
+          continue;
+        }
+        if (!sampled && opt_.trajectory) sample(t, q, v, false), sampled = true;
+        impact |= apply_reset(ws_, h_, g, t, q, v, r_);
+        any_reset = true;
+      }
+      if (!any_reset && !h_.terminal) continue;  // observers only: carry on without a restart
+      r_.steps += steps;
+      r_.rhs_evaluations += nfe + nfe_ls;
+      if (h_.terminal) return false;
+      after_reset(t, q, v, impact);
+      return !h_.terminal;
+    }
+    if (opt_.trajectory && t >= next_sample_) {
+      sample(t, q, v, false);
+      next_sample_ += m_.outputs.trajectory_step;
+    }
+    if (t >= t_max) {
+      CVodeGetNumRhsEvals(I.mem, &nfe);
+      CVodeGetNumLinRhsEvals(I.mem, &nfe_ls);
+      r_.steps += steps;
+      r_.rhs_evaluations += nfe + nfe_ls;
+      h_.terminal = true;
+      h_.status = h_.airborne ? Status::timeout : Status::no_takeoff;
+      h_.message = h_.airborne ? "still in the air at t_max = " + format_number(t_max) + " s"
+                               : "still on the ground at t_max = " + format_number(t_max) + " s";
+      return false;
+    }
+  }
+}
+
+void Run::ballistic_finish(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
+  const Ballistic b = make_ballistic(m_, t, q, v);
+  r_.omega_final = b.omega;
+  r_.events.push_back({"rigid", t});
+  const double ta = b.apex_time();
+  if (ta > t) {
+    r_.t_apex = ta;
+    r_.events.push_back({"apex", ta});
+    max_com_y_ = std::max(max_com_y_, b.com_at(ta).y());
+  }
+  const Touchdown td = find_touchdown(m_, b, m_.solver.t_max);
+  Eigen::VectorXd qs, vs;
+  if (opt_.trajectory) {
+    const double t_end = td.found ? td.t : m_.solver.t_max;
+    for (; next_sample_ < t_end; next_sample_ += m_.outputs.trajectory_step) {
+      b.state_at(next_sample_, qs, vs);
+      sample(next_sample_, qs, vs, true);
+    }
+  }
+  if (!td.found) {
+    h_.status = Status::timeout;
+    h_.message = "no landing before t_max = " + format_number(m_.solver.t_max) + " s";
+    b.state_at(m_.solver.t_max, qs, vs);
+    finish(m_.solver.t_max, qs, vs);
+    return;
+  }
+  b.state_at(td.t, qs, vs);
+  r_.t_land = td.t;
+  r_.events.push_back({"land:" + (td.contact >= 0 ? m_.contacts[td.contact].name : m_.foot.point.name), td.t});
+  if (opt_.trajectory) sample(td.t, qs, vs, true);
+  finish(td.t, qs, vs);
+}
+
+void Run::finish(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
+  (void)t;
+  const Momentum p = momentum(m_, q, v);
+  r_.apex_height = max_com_y_;
+  r_.jump_height = max_com_y_ - com_y0_;
+  if (std::isfinite(r_.t_land)) {
+    r_.jump_distance = p.com.x() - com_x0_;
+    r_.landing_pitch = q[3 * m_.outputs.body + 2] - pitch0_;
+  }
+  r_.energy_drift = std::abs(energy(m_, q, v).total() + r_.energy_dissipated - e0_);
+  r_.status = h_.status;
+  r_.message = h_.message;
+}
+
+Result Run::execute() {
+  Eigen::VectorXd q = m_.initial_q, v = Eigen::VectorXd::Zero(ws_.n);
+  ws_.set_mode(initial_mode(m_));
+  ws_.q = q;
+  ws_.v = v;
+  const Energy e = energy(m_, q, v);
+  e0_ = e.total();
+  r_.energy_stored = e.elastic;
+  const Momentum p0 = momentum(m_, q, v);
+  com_x0_ = p0.com.x();
+  com_y0_ = p0.com.y();
+  max_com_y_ = com_y0_;
+  pitch0_ = q[3 * m_.outputs.body + 2];
+  next_sample_ = 0;
+  r_.events.push_back({"start", 0.0});
+  if (m_.epj.release.joint >= 0) {
+    const double d = joint_angle(m_, q, m_.epj.release.joint) - m_.epj.release.angle;
+    h_.trigger_sign = d < 0 ? -1.0 : 1.0;
+  }
+  double t = 0;
+  // Releases that hold from the start (trigger already met, a contact that pulls).
+  bool impact = false;
+  if (m_.epj.enabled && ((m_.epj.release.joint < 0 && m_.epj.release.time <= 0) ||
+                         (m_.epj.release.joint >= 0 && joint_angle(m_, q, m_.epj.release.joint) == m_.epj.release.angle)))
+    impact |= apply_reset(ws_, h_, guard_table(m_).epj, t, q, v, r_);
+  if (opt_.trajectory) sample(t, q, v, false);
+  after_reset(t, q, v, impact);
+  if (opt_.trajectory) next_sample_ = m_.outputs.trajectory_step;
+
+  while (!h_.terminal) {
+    if (h_.airborne && rigid(q)) {
+      ballistic_finish(t, q, v);
+      return r_;
+    }
+    if (ws_.mode.on_ground() && free_dof(ws_, q, ws_.layout.rows) == 0 && v.norm() < 1e-12) {
+      h_.terminal = true;
+      h_.status = Status::no_takeoff;
+      h_.message = "the robot is jammed on the ground (no free motion left)";
+      break;
+    }
+    if (!integrate_phase(t, q, v)) break;
+  }
+  finish(t, q, v);
+  return r_;
+}
+
+}  // namespace
+
+Result simulate(const Model& m, Workspace& ws, const SimulationOptions& options) {
+  if (ws.model != &m) throw std::logic_error("simulate: workspace was made for another model");
+  if (!ws.integrator) create_integrator(ws, m);
+  ws.integrator->initialized = false;  // tolerances may differ from the last run's options
+  return Run(m, ws, options).execute();
+}
+
+Result simulate(const Model& m, const SimulationOptions& options) {
+  Workspace ws(m);
+  return simulate(m, ws, options);
+}
+
+}  // namespace jumpsim

@@ -1,0 +1,38 @@
+#include "workspace.hpp"
+
+#include "integrator.hpp"
+
+namespace jumpsim {
+
+Workspace::Workspace(const Model& m) : model(&m), n(m.dof_coordinates()) {
+  inv_mass.resize(n);
+  for (std::size_t b = 0; b < m.bodies.size(); ++b) {
+    inv_mass[3 * b] = inv_mass[3 * b + 1] = 1.0 / m.bodies[b].mass;
+    inv_mass[3 * b + 2] = 1.0 / m.bodies[b].inertia;
+  }
+  q.resize(n);
+  v.resize(n);
+  f.resize(n);
+  a.resize(n);
+  dq.resize(n);
+  set_mode(initial_mode(m));
+}
+
+void Workspace::set_mode(const Mode& new_mode) {
+  mode = new_mode;
+  layout = layout_rows(*model, mode);
+  const int m = layout.rows;
+  constraints.J.resize(m, n);
+  constraints.c.resize(m);
+  constraints.gamma.resize(m);
+  lambda.resize(m);
+  rhs.resize(m);
+  row_scratch.resize(m);
+  WJt.resize(n, m);
+  A.resize(m, m);
+  ldlt = Eigen::LDLT<Eigen::MatrixXd>(m);
+}
+
+Workspace::~Workspace() = default;
+
+}  // namespace jumpsim

@@ -1,0 +1,44 @@
+// Per-simulation scratch: the current mode and every buffer the right-hand side, the
+// projection and the impacts need, sized when the mode changes so that the integration
+// itself never allocates. One Workspace per thread; the Model is shared read-only.
+#pragma once
+
+#include "constraints.hpp"
+#include "mode.hpp"
+#include "model.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
+#include <memory>
+
+namespace jumpsim {
+
+struct Integrator;  // CVODE state (simulate.cpp), kept across runs to avoid re-creating it
+
+struct Workspace {
+  explicit Workspace(const Model& model);
+  ~Workspace();
+  Workspace(const Workspace&) = delete;
+  Workspace& operator=(const Workspace&) = delete;
+
+  // Switches the constraint set and resizes the row-dependent buffers (allocates).
+  void set_mode(const Mode& mode);
+
+  const Model* model;
+  int n;  // coordinates, 3 per body
+  Mode mode;
+  RowLayout layout;
+
+  Eigen::VectorXd inv_mass;  // diagonal of M^-1
+  ConstraintEval constraints;
+  Eigen::VectorXd q, v, f, a, lambda, rhs, dq, row_scratch;
+  Eigen::MatrixXd WJt;  // M^-1 J^T, n x rows
+  Eigen::MatrixXd A;    // J M^-1 J^T
+  Eigen::LDLT<Eigen::MatrixXd> ldlt;
+  double dissipation = 0;  // W, from the last dynamics evaluation
+
+  std::unique_ptr<Integrator> integrator;
+};
+
+}  // namespace jumpsim
