@@ -35,7 +35,10 @@ Eigen::VectorXd tree_guess(const Model& m) {
   std::vector<int> parent_joint(nb, -1);
   for (std::size_t j = 0; j < m.joints.size(); ++j) parent_joint[m.joints[j].child] = static_cast<int>(j);
   for (int b = 0; b < nb; ++b)
-    if (parent_joint[b] < 0) placed[b] = true;  // the root, at the origin, level
+    if (parent_joint[b] < 0) {  // the root, at the origin
+      placed[b] = true;
+      q[3 * b + 2] = m.bodies[b].initial_angle;
+    }
   for (int sweep = 0; sweep < nb; ++sweep)
     for (int b = 0; b < nb; ++b) {
       const int j = parent_joint[b];
@@ -58,11 +61,15 @@ Eigen::VectorXd assemble_initial_pose(const Model& m) {
   const Mode mode = initial_mode(m);
   const RowLayout layout = layout_rows(m, mode);
   const std::vector<int> driven = driven_joints(m);
+  std::vector<int> pitched;  // bodies with an imposed absolute angle
+  for (std::size_t b = 0; b < m.bodies.size(); ++b)
+    if (m.bodies[b].has_initial_angle) pitched.push_back(static_cast<int>(b));
   const int n = m.dof_coordinates();
-  const int rows = layout.rows + static_cast<int>(driven.size());
+  const int rows = layout.rows + static_cast<int>(driven.size() + pitched.size());
   const std::string hint =
       " (closures: joints, couplings, shut EPJ, pinned foot and " + std::to_string(m.initial_contacts.size()) +
-      " initial contact(s); plus " + std::to_string(driven.size()) + " joint angle(s))";
+      " initial contact(s); plus " + std::to_string(driven.size()) + " joint angle(s) and " +
+      std::to_string(pitched.size()) + " body angle(s))";
   if (rows != n)
     throw InputError(m.source, "/joints",
                      "initial pose cannot be assembled: " + std::to_string(rows) + " conditions for " + std::to_string(n) +
@@ -88,6 +95,12 @@ Eigen::VectorXd assemble_initial_pose(const Model& m) {
       Jr(row, 3 * j.child + 2) = 1.0;
       Jr(row, 3 * j.parent + 2) = -1.0;
       r[row] = joint_angle(m, x, driven[k]) - j.initial_angle;
+    }
+    for (std::size_t k = 0; k < pitched.size(); ++k) {
+      const int row = layout.rows + static_cast<int>(driven.size() + k);
+      Jr.row(row).setZero();
+      Jr(row, 3 * pitched[k] + 2) = 1.0;
+      r[row] = x[3 * pitched[k] + 2] - m.bodies[pitched[k]].initial_angle;
     }
     return r.cwiseAbs().maxCoeff();
   };

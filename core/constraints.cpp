@@ -7,7 +7,7 @@ namespace jumpsim {
 Mode initial_mode(const Model& model) {
   Mode mode;
   mode.foot_pinned = true;
-  mode.epj = EpjState::shut;
+  mode.epj = model.has_epj() ? EpjState::shut : EpjState::relocked;
   mode.contact_active.assign(model.contacts.size(), 0);
   for (int c : model.initial_contacts) mode.contact_active[c] = 1;
   mode.stops.assign(model.stops.size(), StopState::free);
@@ -18,7 +18,7 @@ Mode initial_mode(const Model& model) {
 RowLayout layout_rows(const Model& model, const Mode& mode) {
   RowLayout l;
   l.rows = 2 * static_cast<int>(model.joints.size()) + static_cast<int>(model.couplings.size());
-  if (mode.epj != EpjState::open) l.epj_row = l.rows++;
+  if (model.has_epj() && mode.epj != EpjState::open) l.epj_row = l.rows++;
   l.stop_row.assign(model.stops.size(), -1);
   for (std::size_t s = 0; s < model.stops.size(); ++s)
     if (mode.stops[s] != StopState::free) l.stop_row[s] = l.rows++;

@@ -76,7 +76,7 @@ void evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eigen:
 
   switch (mode.epj) {
     case EpjState::shut:
-      if (!m.epj.enabled) g[gt.epj] = kOff;
+      if (!m.has_epj() || !m.epj.enabled) g[gt.epj] = kOff;
       else if (m.epj.release.joint >= 0)
         g[gt.epj] = h.trigger_sign * (joint_angle(m, q, m.epj.release.joint) - m.epj.release.angle);
       else

@@ -2,6 +2,8 @@
 
 #include "kinematics.hpp"
 
+#include <limits>
+
 namespace jumpsim {
 
 namespace {
@@ -49,7 +51,9 @@ Vec2 epj_point_c(const Model& m) {
   return e.l_oc * Vec2(std::cos(e.d_angle + e.phi0), std::sin(e.d_angle + e.phi0)) - m.bodies[e.module].com;
 }
 
-double epj_phi(const Model& m, const Eigen::VectorXd& q) { return m.epj.phi0 + epj_opening(m, q); }
+double epj_phi(const Model& m, const Eigen::VectorXd& q) {
+  return m.has_epj() ? m.epj.phi0 + epj_opening(m, q) : std::numeric_limits<double>::quiet_NaN();
+}
 
 double applied_forces(const Model& m, const Eigen::VectorXd& q, const Eigen::VectorXd& v, Eigen::VectorXd& f) {
   f.setZero();
@@ -57,7 +61,7 @@ double applied_forces(const Model& m, const Eigen::VectorXd& q, const Eigen::Vec
   double dissipation = 0;
   for (const LinearSpring& s : m.springs)
     dissipation += add_linear_spring({s.body_a, s.body_b, s.point_a, s.point_b, s.stiffness, s.natural_length, s.damping}, q, v, f);
-  dissipation += add_linear_spring(epj_element(m), q, v, f);
+  if (m.has_epj()) dissipation += add_linear_spring(epj_element(m), q, v, f);
   for (const TorsionSpring& s : m.torsion_springs) {
     const Joint& j = m.joints[s.joint];
     const double qdot = joint_rate(m, v, s.joint);
@@ -70,8 +74,9 @@ double applied_forces(const Model& m, const Eigen::VectorXd& q, const Eigen::Vec
 }
 
 SpringState epj_spring(const Model& m, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
-  Eigen::VectorXd scratch = Eigen::VectorXd::Zero(q.size());
   SpringState s;
+  if (!m.has_epj()) return s;
+  Eigen::VectorXd scratch = Eigen::VectorXd::Zero(q.size());
   add_linear_spring(epj_element(m), q, v, scratch, &s);
   return s;
 }
@@ -89,7 +94,7 @@ Energy energy(const Model& m, const Eigen::VectorXd& q, const Eigen::VectorXd& v
     e.elastic += 0.5 * k * (L - L0) * (L - L0);
   };
   for (const LinearSpring& s : m.springs) linear(s.body_a, s.point_a, s.body_b, s.point_b, s.stiffness, s.natural_length);
-  linear(m.epj.module, epj_point_c(m), m.epj.body, epj_point_d(m), m.epj.stiffness, m.epj.natural_length);
+  if (m.has_epj()) linear(m.epj.module, epj_point_c(m), m.epj.body, epj_point_d(m), m.epj.stiffness, m.epj.natural_length);
   for (const TorsionSpring& s : m.torsion_springs) {
     // U with dU/dq = -(preload + k (rest - q)), zero at the rest angle.
     const double x = joint_angle(m, q, s.joint) - s.rest_angle;

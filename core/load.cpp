@@ -169,7 +169,7 @@ class ModelBuilder {
     model_.document = doc_;
     root.string("name", "");
     root.string("description", "");
-    model_.gravity = root.positive("gravity", 9.81);
+    model_.gravity = root.non_negative("gravity", 9.81);
     read_bodies(root);
     read_joints(root);
     read_epj(root);
@@ -244,6 +244,10 @@ class ModelBuilder {
       b.mass = r.positive("mass");
       b.inertia = r.positive("inertia");
       b.com = r.vec2("com");
+      if (r.has("angle")) {
+        b.has_initial_angle = true;
+        b.initial_angle = r.number("angle");
+      }
       if (const json* pts = r.optional("points")) {
         ObjectReader pr(*pts, r.at("points"), file_);
         for (const auto& [name, value] : pts->items()) {
@@ -284,7 +288,9 @@ class ModelBuilder {
   }
 
   void read_epj(ObjectReader& root) {
-    ObjectReader r(root.raw("epj"), "/epj", file_);
+    const json* node = root.optional("epj");
+    if (!node) return;  // a robot without an elastic passive joint
+    ObjectReader r(*node, "/epj", file_);
     Epj& e = model_.epj;
     e.enabled = r.boolean("enabled", true);
     e.body = body_ref(r, "body");
@@ -444,8 +450,8 @@ class ModelBuilder {
   }
 
   void read_outputs(ObjectReader& root) {
-    model_.outputs.body = model_.epj.body;
-    model_.outputs.leg = model_.epj.module;
+    model_.outputs.body = model_.has_epj() ? model_.epj.body : 0;
+    model_.outputs.leg = model_.has_epj() ? model_.epj.module : 0;
     const json* j = root.optional("outputs");
     if (!j) return;
     ObjectReader r(*j, "/outputs", file_);

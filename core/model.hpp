@@ -33,6 +33,8 @@ struct Body {
   Vec2 com = Vec2::Zero();           // body frame, m
   std::vector<NamedPoint> points;    // body frame, m
   std::vector<Vec2> outline;         // polygon vertices, body frame, m (contact + drawing)
+  bool has_initial_angle = false;    // absolute pitch imposed at t = 0 (for models whose
+  double initial_angle = 0;          // closures do not fix it, e.g. a pendulum)
 };
 
 struct Joint {  // revolute
@@ -153,6 +155,7 @@ struct Model {
   Eigen::VectorXd initial_q;  // assembled pose at t = 0 (assemble.hpp), robot at rest
   nlohmann::json document;  // the resolved model (after overrides), for manifests
 
+  bool has_epj() const { return epj_joint >= 0; }
   int dof_coordinates() const { return 3 * static_cast<int>(bodies.size()); }
   double total_mass() const;
   int body_index(const std::string& name) const;  // -1 if none

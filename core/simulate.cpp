@@ -348,14 +348,14 @@ Result Run::execute() {
   pitch0_ = q[3 * m_.outputs.body + 2];
   next_sample_ = 0;
   r_.events.push_back({"start", 0.0});
-  if (m_.epj.release.joint >= 0) {
+  if (m_.has_epj() && m_.epj.release.joint >= 0) {
     const double d = joint_angle(m_, q, m_.epj.release.joint) - m_.epj.release.angle;
     h_.trigger_sign = d < 0 ? -1.0 : 1.0;
   }
   double t = 0;
   // Releases that hold from the start (trigger already met, a contact that pulls).
   bool impact = false;
-  if (m_.epj.enabled && ((m_.epj.release.joint < 0 && m_.epj.release.time <= 0) ||
+  if (m_.has_epj() && m_.epj.enabled && ((m_.epj.release.joint < 0 && m_.epj.release.time <= 0) ||
                          (m_.epj.release.joint >= 0 && joint_angle(m_, q, m_.epj.release.joint) == m_.epj.release.angle)))
     impact |= apply_reset(ws_, h_, guard_table(m_).epj, t, q, v, r_);
   if (opt_.trajectory) sample(t, q, v, false);
