@@ -27,7 +27,7 @@ std::vector<int> driven_joints(const Model& m) {
 Eigen::VectorXd tree_guess(const Model& m) {
   const int nb = static_cast<int>(m.bodies.size());
   std::vector<double> angle(m.joints.size(), 0.0);
-  for (std::size_t j = 0; j < m.joints.size(); ++j) angle[j] = m.joints[j].initial_angle;
+  for (std::size_t j = 0; j < m.joints.size(); ++j) angle[j] = m.joints[j].angle_guess;
   for (int pass = 0; pass < 4; ++pass)
     for (const Coupling& c : m.couplings) angle[c.joint] = c.ratio * angle[c.driver] + c.offset;
   Eigen::VectorXd q = Eigen::VectorXd::Zero(3 * nb);

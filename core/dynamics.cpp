@@ -11,8 +11,9 @@ namespace {
 // Factorises J M^-1 J^T for the rows currently in ws.constraints.J.
 bool factorize(Workspace& ws) {
   if (ws.layout.rows == 0) return true;
+  // The matrices are small (a dozen rows): coefficient-wise products beat the blocked GEMM.
   ws.WJt.noalias() = ws.inv_mass.asDiagonal() * ws.constraints.J.transpose();
-  ws.A.noalias() = ws.constraints.J * ws.WJt;
+  ws.A.noalias() = ws.constraints.J.lazyProduct(ws.WJt);
   ws.ldlt.compute(ws.A);
   if (ws.ldlt.info() != Eigen::Success) return false;
   const double scale = ws.A.diagonal().cwiseAbs().maxCoeff();

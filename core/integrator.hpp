@@ -6,8 +6,7 @@
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
-#include <sundials/sundials_linearsolver.h>
-#include <sundials/sundials_matrix.h>
+#include <sundials/sundials_nonlinearsolver.h>
 
 #include <vector>
 
@@ -17,14 +16,14 @@ namespace jumpsim {
 // index-3 DAE reduced to an ODE in maximal coordinates, which drifts off the constraint
 // manifold; CVODE's projection (CVodeSetProjFn, BDF only) pulls the state back after every
 // step in the mass metric, keeping joints closed to ~1e-12 m, and its root finding locates
-// every guard. The system is not stiff, but BDF with Newton on a dense difference-quotient
-// Jacobian is robust to the fast leg-spring transients and reuses the Jacobian for many steps.
+// every guard. The system is not stiff (the fastest mode, the EPJ spring on the module,
+// has a period of milliseconds against steps of ~0.1 ms), so the BDF corrector is solved by
+// fixed-point iteration: no Jacobian, no linear algebra beyond our own constraint solve.
 struct Integrator {
   SUNContext ctx = nullptr;
   void* mem = nullptr;
   N_Vector y = nullptr, atol = nullptr;
-  SUNMatrix J = nullptr;
-  SUNLinearSolver ls = nullptr;
+  SUNNonlinearSolver nls = nullptr;
   bool initialized = false;
   std::vector<int> roots;
   int n = 0;
@@ -34,8 +33,7 @@ struct Integrator {
 
   ~Integrator() {
     if (mem) CVodeFree(&mem);
-    if (ls) SUNLinSolFree(ls);
-    if (J) SUNMatDestroy(J);
+    if (nls) SUNNonlinSolFree(nls);
     if (y) N_VDestroy(y);
     if (atol) N_VDestroy(atol);
     if (ctx) SUNContext_Free(&ctx);

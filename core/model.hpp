@@ -43,6 +43,7 @@ struct Joint {  // revolute
   Vec2 parent_point = Vec2::Zero(), child_point = Vec2::Zero();  // in each body's frame
   bool has_initial_angle = false;
   double initial_angle = 0;  // rad, q = theta_child - theta_parent at t = 0
+  double angle_guess = 0;    // rad, start of the assembly when the closures set the angle (picks the branch)
 };
 
 // q_joint = ratio * q_driver + offset: a one-degree-of-freedom linkage (the Stephenson six-bar

@@ -11,8 +11,7 @@
 #include <cvode/cvode_proj.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
-#include <sunlinsol/sunlinsol_dense.h>
-#include <sunmatrix/sunmatrix_dense.h>
+#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
 #include <algorithm>
 #include <cmath>
@@ -93,10 +92,9 @@ void create_integrator(Workspace& ws, const Model& m) {
   if (!I.mem) throw std::runtime_error("CVodeCreate failed");
   check(CVodeInit(I.mem, rhs, 0.0, I.y), "CVodeInit");
   check(CVodeSetUserData(I.mem, &I), "CVodeSetUserData");
-  I.J = SUNDenseMatrix(I.n, I.n, I.ctx);
-  I.ls = SUNLinSol_Dense(I.y, I.J, I.ctx);
-  if (!I.J || !I.ls) throw std::runtime_error("SUNDenseMatrix/SUNLinSol_Dense failed");
-  check(CVodeSetLinearSolver(I.mem, I.ls, I.J), "CVodeSetLinearSolver");
+  I.nls = SUNNonlinSol_FixedPoint(I.y, 0, I.ctx);
+  if (!I.nls) throw std::runtime_error("SUNNonlinSol_FixedPoint failed");
+  check(CVodeSetNonlinearSolver(I.mem, I.nls), "CVodeSetNonlinearSolver");
   check(CVodeSetProjFn(I.mem, project_fn), "CVodeSetProjFn");
   const GuardTable gt = guard_table(m);
   I.roots.assign(gt.count, 0);
@@ -241,7 +239,7 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
     }
     if (flag == CV_ROOT_RETURN) {
       CVodeGetNumRhsEvals(I.mem, &nfe);
-      CVodeGetNumLinRhsEvals(I.mem, &nfe_ls);
+
       check(CVodeGetRootInfo(I.mem, I.roots.data()), "CVodeGetRootInfo");
       // The interpolated root state is within tolerance of the manifold; put it exactly on it.
       r_.max_constraint_residual = std::max(r_.max_constraint_residual, project_positions(ws_, q, 0.0, 0));
@@ -274,7 +272,7 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
     }
     if (t >= t_max) {
       CVodeGetNumRhsEvals(I.mem, &nfe);
-      CVodeGetNumLinRhsEvals(I.mem, &nfe_ls);
+
       r_.steps += steps;
       r_.rhs_evaluations += nfe + nfe_ls;
       h_.terminal = true;

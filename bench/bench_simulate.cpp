@@ -1,0 +1,38 @@
+// One full prototype jump at default tolerances, reusing one workspace (as a sweep thread
+// does). Target: <= 200 us median on one core.
+//   ./build/bench/bench_simulate --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
+#include "core/load.hpp"
+#include "core/simulate.hpp"
+
+#include <benchmark/benchmark.h>
+
+namespace {
+
+jumpsim::Model prototype(bool epj) {
+  return jumpsim::load_model_file(std::string(JUMPSIM_SOURCE_DIR) + "/configs/prototype.json",
+                                  {{"/epj/enabled", epj}});
+}
+
+void BM_PrototypeJump(benchmark::State& state, bool epj) {
+  const jumpsim::Model model = prototype(epj);
+  jumpsim::Workspace ws(model);
+  long rhs = 0;
+  for (auto _ : state) {
+    jumpsim::Result r = jumpsim::simulate(model, ws);
+    benchmark::DoNotOptimize(r.omega_final);
+    rhs = r.rhs_evaluations;
+  }
+  state.counters["rhs_evals"] = static_cast<double>(rhs);
+}
+
+void BM_LoadModel(benchmark::State& state) {
+  const nlohmann::json doc = jumpsim::read_json_file(std::string(JUMPSIM_SOURCE_DIR) + "/configs/prototype.json");
+  for (auto _ : state) benchmark::DoNotOptimize(jumpsim::load_model(doc, "prototype.json").bodies.size());
+}
+
+}  // namespace
+
+BENCHMARK_CAPTURE(BM_PrototypeJump, with_epj, true)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_PrototypeJump, without_epj, false)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_LoadModel)->Unit(benchmark::kMicrosecond);
+BENCHMARK_MAIN();
