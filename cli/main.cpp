@@ -1,5 +1,6 @@
 // jumpsim: command line. User errors print one line and exit 2; a physically failed
-// simulation is a result (exit 0) with its status.
+// simulation is a result (exit 0) with its status; any other exception is a bug, reported
+// in one line with exit 3.
 #include "core/load.hpp"
 #include "core/outputs.hpp"
 #include "core/simulate.hpp"
@@ -14,6 +15,18 @@
 namespace {
 
 constexpr int kExitUserError = 2;
+constexpr int kExitInternalError = 3;
+
+// Every message is one line on stderr: line breaks (from a --set value, say) are escaped.
+std::string one_line(const std::string& message) {
+  std::string out;
+  for (const char c : message) {
+    if (c == '\n') out += "\\n";
+    else if (c == '\r') out += "\\r";
+    else out += c;
+  }
+  return out;
+}
 
 std::vector<jumpsim::Override> parse_overrides(const std::vector<std::string>& sets, const std::string& file) {
   std::vector<jumpsim::Override> out;
@@ -69,7 +82,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::cerr << "jumpsim: " << e.what() << "\n";
+    std::cerr << one_line(std::string("jumpsim: ") + e.what()) << "\n";
     return kExitUserError;
   }
 
@@ -82,8 +95,14 @@ int main(int argc, char** argv) {
       return 0;
     }
   } catch (const jumpsim::InputError& e) {
-    std::cerr << e.what() << "\n";
+    std::cerr << one_line(e.what()) << "\n";
     return kExitUserError;
+  } catch (const std::exception& e) {
+    std::cerr << one_line(std::string("jumpsim: internal error: ") + e.what()) << "\n";
+    return kExitInternalError;
+  } catch (...) {
+    std::cerr << "jumpsim: internal error: unknown exception\n";
+    return kExitInternalError;
   }
   return 0;
 }

@@ -36,9 +36,9 @@ RowLayout layout_rows(const Model& model, const Mode& mode) {
 namespace {
 
 // Row pair for "point of body b minus something": d(P)/dq and the centripetal term.
-void point_rows(const Eigen::VectorXd& q, const Eigen::VectorXd& v, int b, const Vec2& local, double sign, int row,
+void point_rows(const Rotations& R, const Eigen::VectorXd& v, int b, const Vec2& local, double sign, int row,
                 ConstraintEval& out) {
-  const Vec2 r = arm(q, b, local);
+  const Vec2 r = R.arm(b, local);
   const double w = v[3 * b + 2];
   out.J(row, 3 * b) += sign;
   out.J(row + 1, 3 * b + 1) += sign;
@@ -59,11 +59,13 @@ void evaluate_constraints(const Model& model, const Mode& mode, const RowLayout&
   out.J.setZero();
   out.c.setZero();
   out.gamma.setZero();
+  const Rotations R(q);
   int row = 0;
   for (const Joint& j : model.joints) {
-    point_rows(q, v, j.parent, j.parent_point, +1.0, row, out);
-    point_rows(q, v, j.child, j.child_point, -1.0, row, out);
-    out.c.segment<2>(row) = world_point(q, j.parent, j.parent_point) - world_point(q, j.child, j.child_point);
+    point_rows(R, v, j.parent, j.parent_point, +1.0, row, out);
+    point_rows(R, v, j.child, j.child_point, -1.0, row, out);
+    out.c.segment<2>(row) = body_com(q, j.parent) + R.arm(j.parent, j.parent_point) - body_com(q, j.child) -
+                            R.arm(j.child, j.child_point);
     row += 2;
   }
   for (const Coupling& cp : model.couplings) {
@@ -89,14 +91,14 @@ void evaluate_constraints(const Model& model, const Mode& mode, const RowLayout&
   }
   if (layout.foot_row >= 0) {
     const BodyPoint& f = model.foot.point;
-    point_rows(q, v, f.body, f.local, +1.0, layout.foot_row, out);
-    out.c.segment<2>(layout.foot_row) = world_point(q, f.body, f.local) - mode.foot_anchor;
+    point_rows(R, v, f.body, f.local, +1.0, layout.foot_row, out);
+    out.c.segment<2>(layout.foot_row) = body_com(q, f.body) + R.arm(f.body, f.local) - mode.foot_anchor;
   }
   for (std::size_t k = 0; k < model.contacts.size(); ++k) {
     const int r = layout.contact_row[k];
     if (r < 0) continue;
     const BodyPoint& p = model.contacts[k];
-    const Vec2 a = arm(q, p.body, p.local);
+    const Vec2 a = R.arm(p.body, p.local);
     const double w = v[3 * p.body + 2];
     out.J(r, 3 * p.body + 1) += 1.0;
     out.J(r, 3 * p.body + 2) += a.x();

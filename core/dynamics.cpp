@@ -61,6 +61,25 @@ void project_velocities(Workspace& ws, const Eigen::VectorXd& q, Eigen::VectorXd
   v.noalias() -= ws.WJt * ws.row_scratch;
 }
 
+void project_state(Workspace& ws, Eigen::VectorXd& q, Eigen::VectorXd& v, double tol) {
+  if (ws.layout.rows == 0) return;
+  for (int it = 0; it < 8; ++it) {
+    evaluate_constraints(*ws.model, ws.mode, ws.layout, q, v, ws.constraints);
+    if (!factorize(ws)) return;
+    const double residual = ws.constraints.c.cwiseAbs().maxCoeff();
+    if (residual > tol) {
+      ws.row_scratch = ws.ldlt.solve(ws.constraints.c);
+      q.noalias() -= ws.WJt * ws.row_scratch;
+    }
+    // Newton converges quadratically from a drift of ~tolerance: after one step the
+    // residual is far below tol, and the Jacobian at the old q serves the velocities.
+    if (residual <= 1e3 * tol || residual <= tol) break;
+  }
+  ws.rhs.noalias() = ws.constraints.J * v;
+  ws.row_scratch = ws.ldlt.solve(ws.rhs);
+  v.noalias() -= ws.WJt * ws.row_scratch;
+}
+
 void project_tangent(Workspace& ws, Eigen::Ref<Eigen::VectorXd> x) {
   // Uses the factorisation left by the last project_velocities at the same q.
   if (ws.layout.rows == 0) return;

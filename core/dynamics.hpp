@@ -24,6 +24,11 @@ double project_positions(Workspace& ws, Eigen::VectorXd& q, double tol, int max_
 // the Jacobian at q. Allocation-free.
 void project_velocities(Workspace& ws, const Eigen::VectorXd& q, Eigen::VectorXd& v);
 
+// Both at once, as after every integration step: Newton on the positions (usually one
+// step, the drift being at the integration tolerance) and the velocity projection with the
+// same factorisation. Allocation-free.
+void project_state(Workspace& ws, Eigen::VectorXd& q, Eigen::VectorXd& v, double tol);
+
 // Same linear projection applied to an error vector (for CVODE's error estimate).
 void project_tangent(Workspace& ws, Eigen::Ref<Eigen::VectorXd> x);
 

@@ -317,7 +317,16 @@ void settle(Workspace& ws, HybridState& h, double t, Eigen::VectorXd& q, Eigen::
       return;
     }
     const Release pull = most_pulling(ws);
-    if (pull.row < 0) break;
+    if (pull.row < 0) {
+      // The slip guards only see a crossing: a reaction that starts outside the friction cone
+      // (at t = 0, or right after a reset) would otherwise never be caught.
+      if (ws.mode.foot_pinned &&
+          std::abs(ws.lambda[ws.layout.foot_row]) > m.foot.mu * ws.lambda[ws.layout.foot_row + 1]) {
+        r.events.push_back({"slip", t});
+        terminate(h, Status::slip, "the foot's ground reaction is outside the friction cone (mu = " + format_number(m.foot.mu) + ")");
+      }
+      break;
+    }
     release_row(ws, pull.row, t, r);
   }
 }

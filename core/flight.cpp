@@ -88,8 +88,10 @@ Touchdown find_touchdown(const Model& m, const Ballistic& b, double t_end) {
     return hi;
   };
 
-  // A quarter of a degree of turn per interval keeps each height to one extremum per interval.
-  const double dt = std::min(1e-3, 0.005 / std::max(std::abs(b.omega), 1e-9));
+  // Each height is a parabola plus rho sin(omega s + phase): its second derivative,
+  // -g - rho omega^2 sin(.), hardly changes over a tenth of a radian of turn, so an interval
+  // that short holds at most one extremum of each height (a dip we then bracket).
+  const double dt = std::min(2e-3, 0.1 / std::max(std::abs(b.omega), 1e-9));
   Touchdown td;
   for (double a = b.t0; a < t_end && !td.found; a += dt) {
     const double c = std::min(a + dt, t_end);

@@ -14,30 +14,22 @@ void add_point_force(Eigen::VectorXd& f, int b, const Vec2& arm_world, const Vec
   f[3 * b + 2] += cross(arm_world, force);
 }
 
-struct LinearElement {
-  int a, b;
-  Vec2 pa, pb;
-  double k, L0, c;
-};
-
 // Tension T = k (L - L0) + c dL/dt pulls a towards b and b towards a.
-double add_linear_spring(const LinearElement& s, const Eigen::VectorXd& q, const Eigen::VectorXd& v, Eigen::VectorXd& f,
-                         SpringState* state = nullptr) {
-  const Vec2 ra = arm(q, s.a, s.pa), rb = arm(q, s.b, s.pb);
-  const Vec2 d = body_com(q, s.b) + rb - body_com(q, s.a) - ra;
+double add_linear_spring(const LinearSpring& s, const Rotations& R, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
+                         Eigen::VectorXd& f, SpringState* state = nullptr) {
+  const Vec2 ra = R.arm(s.body_a, s.point_a), rb = R.arm(s.body_b, s.point_b);
+  const Vec2 d = body_com(q, s.body_b) + rb - body_com(q, s.body_a) - ra;
   const double L = d.norm();
   if (L <= 0) return 0;  // coincident ends: no direction, no force
   const Vec2 u = d / L;
-  const double Ldot = u.dot(world_velocity(q, v, s.b, s.pb) - world_velocity(q, v, s.a, s.pa));
-  const double T = s.k * (L - s.L0) + s.c * Ldot;
-  add_point_force(f, s.a, ra, T * u);
-  add_point_force(f, s.b, rb, -T * u);
+  const Vec2 va = Vec2(v[3 * s.body_a], v[3 * s.body_a + 1]) + v[3 * s.body_a + 2] * perp(ra);
+  const Vec2 vb = Vec2(v[3 * s.body_b], v[3 * s.body_b + 1]) + v[3 * s.body_b + 2] * perp(rb);
+  const double Ldot = u.dot(vb - va);
+  const double T = s.stiffness * (L - s.natural_length) + s.damping * Ldot;
+  add_point_force(f, s.body_a, ra, T * u);
+  add_point_force(f, s.body_b, rb, -T * u);
   if (state) *state = {L, T};
-  return s.c * Ldot * Ldot;
-}
-
-LinearElement epj_element(const Model& m) {
-  return {m.epj.module, m.epj.body, epj_point_c(m), epj_point_d(m), m.epj.stiffness, m.epj.natural_length, m.epj.damping};
+  return s.damping * Ldot * Ldot;
 }
 
 }  // namespace
@@ -59,9 +51,10 @@ double applied_forces(const Model& m, const Eigen::VectorXd& q, const Eigen::Vec
   f.setZero();
   for (std::size_t b = 0; b < m.bodies.size(); ++b) f[3 * b + 1] = -m.bodies[b].mass * m.gravity;
   double dissipation = 0;
+  const Rotations R(q);
   for (const LinearSpring& s : m.springs)
-    dissipation += add_linear_spring({s.body_a, s.body_b, s.point_a, s.point_b, s.stiffness, s.natural_length, s.damping}, q, v, f);
-  if (m.has_epj()) dissipation += add_linear_spring(epj_element(m), q, v, f);
+    dissipation += add_linear_spring(s, R, q, v, f);
+  if (m.has_epj()) dissipation += add_linear_spring(m.epj_spring, R, q, v, f);
   for (const TorsionSpring& s : m.torsion_springs) {
     const Joint& j = m.joints[s.joint];
     const double qdot = joint_rate(m, v, s.joint);
@@ -77,7 +70,7 @@ SpringState epj_spring(const Model& m, const Eigen::VectorXd& q, const Eigen::Ve
   SpringState s;
   if (!m.has_epj()) return s;
   Eigen::VectorXd scratch = Eigen::VectorXd::Zero(q.size());
-  add_linear_spring(epj_element(m), q, v, scratch, &s);
+  add_linear_spring(m.epj_spring, Rotations(q), q, v, scratch, &s);
   return s;
 }
 
@@ -94,7 +87,10 @@ Energy energy(const Model& m, const Eigen::VectorXd& q, const Eigen::VectorXd& v
     e.elastic += 0.5 * k * (L - L0) * (L - L0);
   };
   for (const LinearSpring& s : m.springs) linear(s.body_a, s.point_a, s.body_b, s.point_b, s.stiffness, s.natural_length);
-  if (m.has_epj()) linear(m.epj.module, epj_point_c(m), m.epj.body, epj_point_d(m), m.epj.stiffness, m.epj.natural_length);
+  if (m.has_epj()) {
+    const LinearSpring& s = m.epj_spring;
+    linear(s.body_a, s.point_a, s.body_b, s.point_b, s.stiffness, s.natural_length);
+  }
   for (const TorsionSpring& s : m.torsion_springs) {
     // U with dU/dq = -(preload + k (rest - q)), zero at the rest angle.
     const double x = joint_angle(m, q, s.joint) - s.rest_angle;

@@ -8,17 +8,22 @@
 #include <sundials/sundials_context.h>
 #include <sundials/sundials_nonlinearsolver.h>
 
+#include <string>
 #include <vector>
 
 namespace jumpsim {
 
-// CVODE with BDF and projection. Why this integrator: the equations of motion are an
-// index-3 DAE reduced to an ODE in maximal coordinates, which drifts off the constraint
-// manifold; CVODE's projection (CVodeSetProjFn, BDF only) pulls the state back after every
-// step in the mass metric, keeping joints closed to ~1e-12 m, and its root finding locates
-// every guard. The system is not stiff (the fastest mode, the EPJ spring on the module,
-// has a period of milliseconds against steps of ~0.1 ms), so the BDF corrector is solved by
-// fixed-point iteration: no Jacobian, no linear algebra beyond our own constraint solve.
+// CVODE, chosen over IDA and ARKODE: the equations of motion are an index-3 DAE that we
+// reduce to an ODE in maximal coordinates (constraint forces from the Schur complement), so
+// an ODE solver with root finding is all that is needed, and CVODE has both the
+// high-order Adams method and a BDF with projection. Adams (default): the system is not
+// stiff (the fastest mode, the EPJ spring on the module, has a period of milliseconds
+// against steps of ~0.1 ms) and orders up to 12 reach rtol 1e-9 in ~150 steps for a whole
+// jump; the constraint drift it leaves (< 1e-9 m at the default tolerances, checked in
+// the tests) is removed by a mass-metric projection at every event. BDF (solver.method =
+// "bdf"): for stiff models, with CVodeSetProjFn pulling the state back onto the manifold
+// after every step. Either way the corrector is a fixed-point iteration: no Jacobian and
+// no linear algebra beyond our own constraint solve.
 struct Integrator {
   SUNContext ctx = nullptr;
   void* mem = nullptr;
@@ -30,6 +35,7 @@ struct Integrator {
   double proj_tol = 1e-12;
   struct Workspace* ws = nullptr;
   HybridState* hybrid = nullptr;  // of the run in progress, for the guards
+  std::string last_error;         // CVODE's own message for the last failure (never printed by CVODE)
 
   ~Integrator() {
     if (mem) CVodeFree(&mem);

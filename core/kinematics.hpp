@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 
+#include <array>
 #include <cmath>
 
 namespace jumpsim {
@@ -18,6 +19,26 @@ inline Vec2 rotate(double angle, const Vec2& r) {
   const double c = std::cos(angle), s = std::sin(angle);
   return {c * r.x() - s * r.y(), s * r.x() + c * r.y()};
 }
+
+constexpr int kMaxBodies = 64;  // the loader refuses more; keeps the hot path on the stack
+
+// cos and sin of every body's angle, computed once per evaluation of the equations.
+class Rotations {
+ public:
+  explicit Rotations(const VectorXd& q) {
+    const int nb = static_cast<int>(q.size() / 3);
+    for (int b = 0; b < nb; ++b) {
+      c_[b] = std::cos(q[3 * b + 2]);
+      s_[b] = std::sin(q[3 * b + 2]);
+    }
+  }
+  Vec2 arm(int b, const Vec2& local) const {
+    return {c_[b] * local.x() - s_[b] * local.y(), s_[b] * local.x() + c_[b] * local.y()};
+  }
+
+ private:
+  std::array<double, kMaxBodies> c_, s_;
+};
 
 inline Vec2 body_com(const VectorXd& q, int b) { return {q[3 * b], q[3 * b + 1]}; }
 inline double body_angle(const VectorXd& q, int b) { return q[3 * b + 2]; }

@@ -1,6 +1,8 @@
 #include "load.hpp"
 
 #include "assemble.hpp"
+#include "forces.hpp"
+#include "kinematics.hpp"
 
 #include <cmath>
 #include <fstream>
@@ -17,13 +19,62 @@ InputError::InputError(std::string file, std::string pointer, std::string what)
     : std::runtime_error(file + ": " + (pointer.empty() ? std::string("/") : pointer) + ": " + what),
       file_(std::move(file)), pointer_(std::move(pointer)), detail_(std::move(what)) {}
 
+namespace {
+
+// Follows the parser through the document, so that a syntax error or a number that
+// overflows a double (1e999) is reported at the value where parsing stopped.
+class ParsePosition {
+ public:
+  void on(json::parse_event_t event, const json& parsed) {
+    using E = json::parse_event_t;
+    switch (event) {
+      case E::object_start: levels_.push_back({false, false, {}, 0}); break;
+      case E::array_start: levels_.push_back({true, false, {}, 0}); break;
+      case E::key: levels_.back().key = parsed.get<std::string>(), levels_.back().has_key = true; break;
+      case E::object_end:
+      case E::array_end: levels_.pop_back(), next(); break;
+      case E::value: next(); break;
+    }
+  }
+  std::string pointer() const {
+    json::json_pointer p;
+    for (const Level& l : levels_) {
+      if (l.is_array) {
+        p /= l.index;
+      } else {
+        if (!l.has_key) break;
+        p /= l.key;
+      }
+    }
+    return p.to_string();
+  }
+
+ private:
+  struct Level {
+    bool is_array, has_key;
+    std::string key;
+    std::size_t index;
+  };
+  void next() {
+    if (!levels_.empty() && levels_.back().is_array) ++levels_.back().index;
+  }
+  std::vector<Level> levels_;
+};
+
+}  // namespace
+
 json read_json_file(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw InputError(path, "", "cannot open file");
+  ParsePosition where;
   try {
-    return json::parse(in);
-  } catch (const json::parse_error& e) {
-    throw InputError(path, "", std::string("invalid JSON: ") + e.what());
+    return json::parse(in, [&where](int, json::parse_event_t event, json& parsed) { return where.on(event, parsed), true; });
+  } catch (const json::out_of_range& e) {  // nlohmann refuses a literal that overflows a double
+    throw InputError(path, where.pointer(), std::string("must be finite: ") + e.what());
+  } catch (const json::exception& e) {
+    throw InputError(path, where.pointer(), std::string("invalid JSON: ") + e.what());
+  } catch (const std::ios_base::failure& e) {  // e.g. a directory
+    throw InputError(path, "", std::string("cannot read file: ") + e.what());
   }
 }
 
@@ -35,7 +86,9 @@ Override parse_override(const std::string& assignment, const std::string& file) 
   o.pointer = assignment.substr(0, eq);
   try {
     o.value = json::parse(assignment.substr(eq + 1));
-  } catch (const json::parse_error&) {
+  } catch (const json::out_of_range&) {  // 1e999 overflows a double
+    throw InputError(file, o.pointer, "must be finite, got '" + assignment.substr(eq + 1) + "'");
+  } catch (const json::exception&) {
     throw InputError(file, o.pointer, "--set value is not JSON: '" + assignment.substr(eq + 1) + "'");
   }
   return o;
@@ -66,9 +119,11 @@ class ObjectReader {
   }
 
   [[noreturn]] void fail(const std::string& key, const std::string& what) const {
-    throw InputError(file_, key.empty() ? pointer_ : pointer_ + "/" + key, what);
+    throw InputError(file_, key.empty() ? pointer_ : at(key), what);
   }
-  std::string at(const std::string& key) const { return pointer_ + "/" + key; }
+  std::string at(const std::string& key) const {  // a key with '~' or '/' is escaped (RFC 6901)
+    return (json::json_pointer(pointer_) / key).to_string();
+  }
   bool has(const std::string& key) const { return j_.contains(key); }
 
   const json& raw(const std::string& key) {
@@ -234,6 +289,8 @@ class ModelBuilder {
   void read_bodies(ObjectReader& root) {
     const json& arr = root.array("bodies");
     if (arr.empty()) root.fail("bodies", "at least one body is required");
+    if (arr.size() > static_cast<std::size_t>(kMaxBodies))
+      root.fail("bodies", "at most " + std::to_string(kMaxBodies) + " bodies are supported");
     std::set<std::string> names;
     for (std::size_t i = 0; i < arr.size(); ++i) {
       ObjectReader r(arr[i], index_pointer("/bodies", i), file_);
@@ -281,7 +338,9 @@ class ModelBuilder {
       if (r.has("angle")) {
         j.has_initial_angle = true;
         j.initial_angle = r.number("angle");
+        if (r.has("guess")) r.fail("guess", "a joint with a given \"angle\" needs no \"guess\"");
       }
+      j.angle_guess = r.number("guess", j.initial_angle);
       r.finish();
       model_.joints.push_back(std::move(j));
     }
@@ -326,6 +385,8 @@ class ModelBuilder {
     j.initial_angle = 0.0;
     model_.epj_joint = static_cast<int>(model_.joints.size());
     model_.joints.push_back(j);
+    model_.epj_spring = {"epj_spring", e.module, e.body, epj_point_c(model_), epj_point_d(model_), e.stiffness, e.natural_length,
+                         e.damping};
   }
 
   void read_couplings(ObjectReader& root) {
@@ -439,12 +500,19 @@ class ModelBuilder {
     if (!j) return;
     ObjectReader r(*j, "/solver", file_);
     SolverSettings& s = model_.solver;
+    const std::string method = r.string("method", "adams");
+    if (method == "adams") s.method = IntegrationMethod::adams;
+    else if (method == "bdf") s.method = IntegrationMethod::bdf;
+    else r.fail("method", "unknown integration method '" + method + "' (known: adams, bdf)");
     s.rtol = r.positive("rtol", s.rtol);
     s.atol_position = r.positive("atol_position", s.atol_position);
     s.atol_velocity = r.positive("atol_velocity", s.atol_velocity);
     s.t_max = r.positive("t_max", s.t_max);
     s.max_step = r.non_negative("max_step", s.max_step);
-    s.max_steps = static_cast<long>(r.positive("max_steps", static_cast<double>(s.max_steps)));
+    const double max_steps = r.positive("max_steps", static_cast<double>(s.max_steps));
+    if (max_steps != std::floor(max_steps) || max_steps > 1e12)  // the cast to long must be exact
+      r.fail("max_steps", "must be a whole number of steps up to 1e12, got " + json(max_steps).dump());
+    s.max_steps = static_cast<long>(max_steps);
     s.projection_tol = r.positive("projection_tol", s.projection_tol);
     r.finish();
   }
@@ -458,6 +526,8 @@ class ModelBuilder {
     if (r.has("body")) model_.outputs.body = body_ref(r, "body");
     if (r.has("leg")) model_.outputs.leg = body_ref(r, "leg");
     model_.outputs.trajectory_step = r.positive("trajectory_step", model_.outputs.trajectory_step);
+    if (model_.solver.t_max / model_.outputs.trajectory_step > 1e7)
+      r.fail("trajectory_step", "would write more than 1e7 rows over t_max = " + json(model_.solver.t_max).dump() + " s");
     r.finish();
   }
 

@@ -120,8 +120,15 @@ struct Epj {
   Vec2 joint_point() const { return {joint_x, joint_y}; }
 };
 
+// adams: CVODE's variable-order (up to 12) Adams-Moulton, the default; the equations are not
+//        stiff and its high order makes it the most accurate per step.
+// bdf:   CVODE's BDF with projection onto the constraint manifold after every step, for
+//        models made stiff by very stiff springs or dampers.
+enum class IntegrationMethod { adams, bdf };
+
 struct SolverSettings {
-  double rtol = 1e-8;
+  IntegrationMethod method = IntegrationMethod::adams;
+  double rtol = 1e-9;
   double atol_position = 1e-10;  // m and rad
   double atol_velocity = 1e-8;   // m/s and rad/s
   double t_max = 2.0;            // s, simulated time limit
@@ -150,6 +157,7 @@ struct Model {
   Foot foot;
   Epj epj;
   int epj_joint = -1;
+  LinearSpring epj_spring;  // the EPJ's spring CD compiled from Epj (a = module at C, b = body at D)
   double ground_x_foot = 0;  // m, where the foot is pinned
   SolverSettings solver;
   OutputSettings outputs;

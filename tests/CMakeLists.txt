@@ -4,7 +4,7 @@ set(JUMPSIM_TEST_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 file(GLOB JUMPSIM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(src ${JUMPSIM_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
-  add_executable(${name} ${src} test_support.cpp)
+  add_executable(${name} ${src} support.cpp)
   target_link_libraries(${name} PRIVATE jumpsim_core GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     JUMPSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" JUMPSIM_TEST_MODELS="${CMAKE_CURRENT_SOURCE_DIR}/models"

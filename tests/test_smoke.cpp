@@ -1,5 +1,5 @@
 #include "core/simulate.hpp"
-#include "test_support.hpp"
+#include "support.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,0 +1,473 @@
+// The jumpsim executable: `jumpsim run MODEL.json [--set /pointer=VALUE]... [--json]
+// [--trajectory FILE.csv]` and `jumpsim validate MODEL.json`. A user error exits 2 with exactly
+// one line on stderr, "FILE: /json/pointer: what is wrong"; it never crashes. The cases rely
+// only on the structure of configs/prototype.json, never on its numbers.
+#include "support.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace jumpsim {
+namespace {
+
+using nlohmann::json;
+using test::CliResult;
+using test::prototype_document;
+using test::run_cli;
+
+constexpr int kUserError = 2;
+
+const std::string& prototype_path() {
+  static const std::string path = test::source_path("configs/prototype.json");
+  return path;
+}
+
+json with(json doc, const std::string& pointer, const json& value) {
+  doc[json::json_pointer(pointer)] = value;
+  return doc;
+}
+
+json without(json doc, const std::string& pointer) {
+  const json::json_pointer p(pointer);
+  EXPECT_EQ(doc.at(p.parent_pointer()).erase(p.back()), 1u) << pointer << " is not in the document";
+  return doc;
+}
+
+int joint_named(const json& doc, const std::string& name) {
+  for (std::size_t i = 0; i < doc.at("joints").size(); ++i)
+    if (doc["joints"][i].at("name") == name) return static_cast<int>(i);
+  ADD_FAILURE() << "the prototype has no joint '" << name << "'";
+  return 0;
+}
+
+// A temporary file removed at the end of the test.
+struct TempFile {
+  explicit TempFile(const std::string& text, const std::string& suffix = ".json") : path(test::write_temp(text, suffix)) {}
+  ~TempFile() { std::remove(path.c_str()); }
+  TempFile(const TempFile&) = delete;
+  TempFile& operator=(const TempFile&) = delete;
+  std::string path;
+};
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string describe(const CliResult& r) {
+  return "exit " + std::to_string(r.exit_code) + ", stderr [" + r.err + "], stdout [" + r.out.substr(0, 300) + "]";
+}
+
+// Exit code 2 and exactly one line on stderr.
+::testing::AssertionResult user_error(const CliResult& r) {
+  if (r.exit_code != kUserError) return ::testing::AssertionFailure() << "expected exit 2: " << describe(r);
+  if (r.err.empty() || r.err.back() != '\n' || r.err.find('\n') != r.err.size() - 1)
+    return ::testing::AssertionFailure() << "stderr is not exactly one line: " << describe(r);
+  return ::testing::AssertionSuccess();
+}
+
+// A user error reported as "FILE: POINTER: ...words..." (the root pointer prints as "/").
+::testing::AssertionResult user_error(const CliResult& r, const std::string& file, const std::string& pointer,
+                                      const std::string& words) {
+  if (auto one = user_error(r); !one) return one;
+  const std::string prefix = file + ": " + (pointer.empty() ? "/" : pointer) + ": ";
+  if (r.err.rfind(prefix, 0) != 0) return ::testing::AssertionFailure() << "stderr does not start with '" << prefix << "': " << describe(r);
+  if (r.err.find(words, prefix.size()) == std::string::npos)
+    return ::testing::AssertionFailure() << "stderr does not say '" << words << "': " << describe(r);
+  if (!r.out.empty()) return ::testing::AssertionFailure() << "a failed command printed a result: " << describe(r);
+  return ::testing::AssertionSuccess();
+}
+
+json run_json(const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> args{"run", prototype_path(), "--json"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  const CliResult r = run_cli(args);
+  EXPECT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_EQ(r.err, "");
+  try {
+    return json::parse(r.out);  // one JSON value and nothing else
+  } catch (const json::exception& e) {
+    ADD_FAILURE() << "stdout is not one JSON value: " << e.what() << "\n" << r.out;
+    return json::object();
+  }
+}
+
+bool has_event(const json& result, const std::string& name) {
+  for (const json& e : result.at("events"))
+    if (e.at("name") == name) return true;
+  return false;
+}
+
+// --- Models that are wrong: validate and run both say where, and exit 2. ---------------
+
+struct BadModel {
+  const char* label;
+  std::function<json(const json&)> edit;
+  const char* pointer;  // reported pointer
+  const char* words;
+};
+std::ostream& operator<<(std::ostream& o, const BadModel& c) { return o << c.label; }
+
+std::string knee_angle(const json& doc) { return "/joints/" + std::to_string(joint_named(doc, "knee")) + "/angle"; }
+
+const BadModel kBadModels[] = {
+    {"unknown_top_level_key", [](const json& d) { return with(d, "/colour", "red"); }, "/colour", "unknown key"},
+    {"misspelt_epj_key", [](const json& d) { return with(d, "/epj/stiffnes", 1566); }, "/epj/stiffnes", "unknown key"},
+    {"unknown_release_key", [](const json& d) { return with(d, "/epj/release/angel", 1); }, "/epj/release/angel", "unknown key"},
+    {"unknown_body_key", [](const json& d) { return with(d, "/bodies/1/mas", 1); }, "/bodies/1/mas", "unknown key"},
+    {"unknown_solver_key", [](const json& d) { return with(d, "/solver/rtoll", 1); }, "/solver/rtoll", "unknown key"},
+    {"bad_named_point", [](const json& d) { return with(d, "/bodies/0/points/nose", {{"x", 0.1}}); }, "/bodies/0/points/nose", "expected [x, y]"},
+    {"mass_is_a_string", [](const json& d) { return with(d, "/bodies/0/mass", "heavy"); }, "/bodies/0/mass", "expected a number"},
+    {"enabled_is_a_string", [](const json& d) { return with(d, "/epj/enabled", "yes"); }, "/epj/enabled", "expected a boolean"},
+    {"bodies_is_an_object", [](const json& d) { return with(d, "/bodies", json::object()); }, "/bodies", "expected an array"},
+    {"missing_mass", [](const json& d) { return without(d, "/bodies/0/mass"); }, "/bodies/0/mass", "missing required value"},
+    {"missing_stiffness", [](const json& d) { return without(d, "/epj/stiffness"); }, "/epj/stiffness", "missing required value"},
+    {"missing_ground", [](const json& d) { return without(d, "/ground"); }, "/ground", "missing required value"},
+    {"zero_mass", [](const json& d) { return with(d, "/bodies/2/mass", 0); }, "/bodies/2/mass", "must be positive"},
+    {"negative_mass", [](const json& d) { return with(d, "/bodies/0/mass", -0.1); }, "/bodies/0/mass", "must be positive"},
+    {"zero_inertia", [](const json& d) { return with(d, "/bodies/1/inertia", 0); }, "/bodies/1/inertia", "must be positive"},
+    {"negative_stiffness", [](const json& d) { return with(d, "/epj/stiffness", -1566); }, "/epj/stiffness", "must be positive"},
+    {"zero_torsion_stiffness", [](const json& d) { return with(d, "/torsion_springs/0/stiffness", 0); }, "/torsion_springs/0/stiffness",
+     "must be positive"},
+    {"no_knee_angle", [](const json& d) { return without(d, knee_angle(d)); }, "/joints", "cannot be assembled"},
+    {"two_initial_contacts", [](const json& d) { return with(d, "/ground/initial_contacts", {"body.nose", "body.tail"}); }, "/joints",
+     "cannot be assembled"},
+    {"no_initial_contact", [](const json& d) { return with(d, "/ground/initial_contacts", json::array()); }, "/joints",
+     "cannot be assembled"},
+    {"unknown_parent_body", [](const json& d) { return with(d, "/joints/0/parent", "thorax"); }, "/joints/0/parent", "no body named 'thorax'"},
+    {"unknown_foot_body", [](const json& d) { return with(d, "/ground/foot", "leg.foot"); }, "/ground/foot", "no body named 'leg'"},
+    {"unknown_foot_point", [](const json& d) { return with(d, "/ground/foot", "tibia.toe"); }, "/ground/foot", "no point named 'toe'"},
+    {"unknown_driver_joint", [](const json& d) { return with(d, "/couplings/0/driver", "ankle"); }, "/couplings/0/driver",
+     "no joint named 'ankle'"},
+    {"unknown_release_joint", [](const json& d) { return with(d, "/epj/release/joint", "ankle"); }, "/epj/release/joint",
+     "no joint named 'ankle'"},
+};
+
+class BadModelCli : public ::testing::TestWithParam<BadModel> {};
+
+TEST_P(BadModelCli, ValidateNamesFilePointerAndReason) {
+  const BadModel& c = GetParam();
+  const TempFile f(c.edit(prototype_document()).dump(2));
+  EXPECT_TRUE(user_error(run_cli({"validate", f.path}), f.path, c.pointer, c.words));
+}
+
+TEST_P(BadModelCli, RunNamesFilePointerAndReason) {
+  const BadModel& c = GetParam();
+  const TempFile f(c.edit(prototype_document()).dump(2));
+  EXPECT_TRUE(user_error(run_cli({"run", f.path, "--json"}), f.path, c.pointer, c.words));
+}
+
+INSTANTIATE_TEST_SUITE_P(Cli, BadModelCli, ::testing::ValuesIn(kBadModels),
+                         [](const ::testing::TestParamInfo<BadModel>& i) { return std::string(i.param.label); });
+
+// The prototype text with one value replaced by a raw literal nlohmann cannot write.
+std::string prototype_text_with_literal(const std::string& pointer, const std::string& literal) {
+  const std::string marker = "@@literal@@";
+  std::string text = with(prototype_document(), pointer, marker).dump(2);
+  const auto at = text.find("\"" + marker + "\"");
+  EXPECT_NE(at, std::string::npos);
+  return text.replace(at, marker.size() + 2, literal);
+}
+
+TEST(Cli, OverflowingLiteralInTheFile) {
+  const TempFile f(prototype_text_with_literal("/epj/stiffness", "1e999"));
+  EXPECT_TRUE(user_error(run_cli({"validate", f.path}), f.path, "/epj/stiffness", "must be finite"));
+  EXPECT_TRUE(user_error(run_cli({"run", f.path}), f.path, "/epj/stiffness", "must be finite"));
+  const TempFile g(prototype_text_with_literal("/bodies/1/com/0", "-1e999"));
+  EXPECT_TRUE(user_error(run_cli({"validate", g.path}), g.path, "/bodies/1/com/0", "must be finite"));
+}
+
+TEST(Cli, NanLiteralInTheFile) {
+  const TempFile f(prototype_text_with_literal("/bodies/0/inertia", "NaN"));
+  EXPECT_TRUE(user_error(run_cli({"validate", f.path}), f.path, "/bodies/0/inertia", "invalid JSON"));
+}
+
+TEST(Cli, SyntaxError) {
+  const TempFile f(R"({ "gravity": 9.81, "bodies": [ )");
+  EXPECT_TRUE(user_error(run_cli({"validate", f.path}), f.path, "/bodies/0", "invalid JSON"));
+}
+
+TEST(Cli, MissingFile) {
+  const std::string path = "/nonexistent/jumpsim/model.json";
+  EXPECT_TRUE(user_error(run_cli({"validate", path}), path, "", "cannot open file"));
+  EXPECT_TRUE(user_error(run_cli({"run", path, "--json"}), path, "", "cannot open file"));
+}
+
+TEST(Cli, DirectoryInsteadOfAFile) {
+  const std::string dir = test::source_path("configs");
+  EXPECT_TRUE(user_error(run_cli({"validate", dir}), dir, "", "cannot read file"));
+}
+
+// --- --set. -----------------------------------------------------------------------------
+
+TEST(Cli, SetOverflowingNumber) {
+  EXPECT_TRUE(user_error(run_cli({"run", prototype_path(), "--set", "/epj/stiffness=1e999"}), prototype_path(), "/epj/stiffness",
+                         "must be finite"));
+  EXPECT_TRUE(user_error(run_cli({"validate", prototype_path(), "--set", "/bodies/0/mass=-1e999"}), prototype_path(),
+                         "/bodies/0/mass", "must be finite"));
+}
+
+TEST(Cli, SetPointerThatDoesNotExist) {
+  for (const std::string pointer : {"/epj/stiffnes", "/bodies/99/mass", "/bodies/-/mass", "/epj/stiffness/x"})
+    EXPECT_TRUE(user_error(run_cli({"run", prototype_path(), "--set", pointer + "=1"}), prototype_path(), pointer, "no such value"))
+        << pointer;
+  EXPECT_TRUE(user_error(run_cli({"run", prototype_path(), "--set", "/~2=1"}), prototype_path(), "/~2", "not a valid JSON pointer"));
+}
+
+TEST(Cli, SetWithoutEquals) {
+  EXPECT_TRUE(user_error(run_cli({"run", prototype_path(), "--set", "/epj/stiffness"}), prototype_path(), "",
+                         "--set expects /json/pointer=VALUE"));
+  EXPECT_TRUE(user_error(run_cli({"run", prototype_path(), "--set", "epj/stiffness=1566"}), prototype_path(), "",
+                         "--set expects /json/pointer=VALUE"));
+}
+
+TEST(Cli, SetValueThatIsNotJson) {
+  EXPECT_TRUE(user_error(run_cli({"run", prototype_path(), "--set", "/epj/stiffness=stiff"}), prototype_path(), "/epj/stiffness",
+                         "not JSON"));
+  EXPECT_TRUE(user_error(run_cli({"run", prototype_path(), "--set", "/epj/stiffness="}), prototype_path(), "/epj/stiffness", "not JSON"));
+}
+
+TEST(Cli, SetValueWithALineBreakStillGivesOneLine) {
+  EXPECT_TRUE(user_error(run_cli({"run", prototype_path(), "--set", "/epj/stiffness=1\n2"}), prototype_path(), "/epj/stiffness",
+                         "not JSON"));
+}
+
+TEST(Cli, SetValueIsValidatedLikeTheFile) {
+  EXPECT_TRUE(user_error(run_cli({"run", prototype_path(), "--set", "/epj/stiffness=0"}), prototype_path(), "/epj/stiffness",
+                         "must be positive"));
+  EXPECT_TRUE(user_error(run_cli({"run", prototype_path(), "--set", "/bodies/0/mass=\"1\""}), prototype_path(), "/bodies/0/mass",
+                         "expected a number"));
+  EXPECT_TRUE(user_error(run_cli({"run", prototype_path(), "--set", "/epj/enabled=1"}), prototype_path(), "/epj/enabled",
+                         "expected a boolean"));
+  EXPECT_TRUE(user_error(run_cli({"run", prototype_path(), "--set", "/joints/0/parent=\"thorax\""}), prototype_path(),
+                         "/joints/0/parent", "no body named 'thorax'"));
+}
+
+// --- Command line. ----------------------------------------------------------------------
+
+TEST(Cli, BadCommandLineExits2WithOneLine) {
+  const std::vector<std::vector<std::string>> bad{
+      {},                                              // no subcommand
+      {"fly", prototype_path()},                       // unknown subcommand
+      {"run"},                                         // no model
+      {"run", prototype_path(), "--bogus"},            // unknown flag
+      {"run", prototype_path(), "--trajectory"},       // flag without its value
+      {"run", prototype_path(), "--set"},              // flag without its value
+      {"run", prototype_path(), prototype_path()},     // two models
+      {"validate", prototype_path(), "--json"},        // run's flag on validate
+  };
+  for (const auto& args : bad) {
+    const CliResult r = run_cli(args);
+    std::string line;
+    for (const auto& a : args) line += a + " ";
+    EXPECT_TRUE(user_error(r)) << line;
+    EXPECT_EQ(r.out, "") << line;
+  }
+}
+
+TEST(Cli, TrajectoryFileThatCannotBeWritten) {
+  const std::string path = "/nonexistent/jumpsim/trajectory.csv";
+  EXPECT_TRUE(user_error(run_cli({"run", prototype_path(), "--trajectory", path}), path, "", "cannot write"));
+}
+
+// --- Models that are right. -------------------------------------------------------------
+
+TEST(Cli, ValidatePrototype) {
+  const CliResult r = run_cli({"validate", prototype_path()});
+  EXPECT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_EQ(r.err, "");
+  EXPECT_NE(r.out.find("ok"), std::string::npos) << r.out;
+}
+
+TEST(Cli, RunPrintsASummary) {
+  const CliResult r = run_cli({"run", prototype_path()});
+  EXPECT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_EQ(r.err, "");
+  EXPECT_EQ(r.out.rfind("status: ", 0), 0u) << r.out;
+}
+
+TEST(Cli, RunJsonPrintsOneResultObject) {
+  const json doc = prototype_document();
+  const json r = run_json();
+  ASSERT_TRUE(r.is_object()) << r.dump();
+  ASSERT_TRUE(r.contains("status") && r["status"].is_string()) << r.dump();
+  EXPECT_TRUE(std::set<std::string>({"ok", "no_takeoff", "slip", "no_relock", "timeout", "solver_failure"}).count(r["status"]))
+      << r["status"];
+  ASSERT_TRUE(r.contains("message") && r["message"].is_string());
+  for (const char* key : {"omega_final", "omega_takeoff_body", "omega_takeoff_leg", "jump_height", "apex_height", "jump_distance",
+                          "landing_pitch", "t_release", "t_takeoff", "t_relock", "t_apex", "t_land", "angular_momentum_takeoff",
+                          "energy_stored", "energy_kinetic_takeoff", "energy_dissipated"}) {
+    ASSERT_TRUE(r.contains(key)) << "no " << key << " in " << r.dump();
+    EXPECT_TRUE(r[key].is_number() || r[key].is_null()) << key << " = " << r[key];
+    if (r[key].is_number()) {
+      EXPECT_TRUE(std::isfinite(r[key].get<double>())) << key;
+    }
+  }
+  // What is known before anything moves is always there.
+  EXPECT_TRUE(r["energy_stored"].is_number());
+  EXPECT_TRUE(r["energy_dissipated"].is_number());
+
+  ASSERT_TRUE(r.contains("omega_takeoff_bodies") && r["omega_takeoff_bodies"].is_object()) << r.dump();
+  std::set<std::string> names, keys;
+  for (const json& b : doc["bodies"]) names.insert(b["name"].get<std::string>());
+  for (const auto& [name, value] : r["omega_takeoff_bodies"].items()) {
+    keys.insert(name);
+    EXPECT_TRUE(value.is_number() || value.is_null()) << name;
+  }
+  EXPECT_EQ(keys, names);
+  // Take-off rates are all there or all missing, like t_takeoff.
+  for (const auto& [name, value] : r["omega_takeoff_bodies"].items()) EXPECT_EQ(value.is_null(), r["t_takeoff"].is_null()) << name;
+
+  ASSERT_TRUE(r.contains("events") && r["events"].is_array() && !r["events"].empty()) << r.dump();
+  double last = 0;
+  for (const json& e : r["events"]) {
+    ASSERT_TRUE(e.is_object() && e.contains("name") && e.contains("t")) << e;
+    EXPECT_TRUE(e["name"].is_string() && !e["name"].get<std::string>().empty()) << e;
+    ASSERT_TRUE(e["t"].is_number()) << e;
+    EXPECT_GE(e["t"].get<double>(), last) << "events out of order at " << e;
+    last = e["t"].get<double>();
+  }
+  EXPECT_EQ(r["events"][0]["t"], json(0.0));
+  // Each event time in the record is the time of its event, or null without the event.
+  for (const auto& [key, event] : std::vector<std::pair<std::string, std::string>>{
+           {"t_release", "epj_release"}, {"t_takeoff", "takeoff"}, {"t_relock", "epj_relock"}, {"t_land", "land:"}}) {
+    json t = nullptr;
+    for (const json& e : r["events"]) {
+      const std::string name = e["name"];
+      if (t.is_null() && (event.back() == ':' ? name.rfind(event, 0) == 0 : name == event)) t = e["t"];
+    }
+    EXPECT_EQ(r[key], t) << key << " vs the first '" << event << "' event";
+  }
+  // What needs a landing is there exactly when the robot landed.
+  EXPECT_EQ(r["jump_distance"].is_null(), r["t_land"].is_null());
+  EXPECT_EQ(r["landing_pitch"].is_null(), r["t_land"].is_null());
+}
+
+TEST(Cli, EpjDisabledChangesTheResult) {
+  const json enabled = run_json();
+  const json disabled = run_json({"--set", "/epj/enabled=false"});
+  EXPECT_TRUE(has_event(enabled, "epj_release")) << enabled["events"];
+  EXPECT_FALSE(has_event(disabled, "epj_release")) << disabled["events"];
+  EXPECT_TRUE(disabled["t_release"].is_null());
+  EXPECT_NE(enabled, disabled);
+}
+
+TEST(Cli, SetStiffnessIsAccepted) {
+  const json r = run_json({"--set", "/epj/stiffness=1566"});
+  EXPECT_TRUE(r.contains("status") && r.contains("events")) << r.dump();
+  const CliResult v = run_cli({"validate", prototype_path(), "--set", "/epj/stiffness=1566"});
+  EXPECT_EQ(v.exit_code, 0) << describe(v);
+}
+
+TEST(Cli, SetChangesTheRun) {  // the override reaches the simulation
+  EXPECT_NE(run_json({"--set", "/epj/stiffness=1000"})["energy_stored"], run_json({"--set", "/epj/stiffness=2000"})["energy_stored"]);
+}
+
+// --- --trajectory. ----------------------------------------------------------------------
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> out;
+  std::string field;
+  std::istringstream in(line);
+  while (std::getline(in, field, ',')) out.push_back(field);
+  if (!line.empty() && line.back() == ',') out.emplace_back();
+  return out;
+}
+
+struct Trajectory {
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+  std::vector<double> times;
+  json result;  // --json of the same run
+};
+
+Trajectory run_with_trajectory() {
+  const TempFile csv("", ".csv");
+  Trajectory tr;
+  tr.result = run_json({"--trajectory", csv.path});
+  std::istringstream in(slurp(csv.path));
+  std::string line;
+  if (!std::getline(in, line)) return tr;
+  tr.header = split(line);
+  while (std::getline(in, line)) {
+    tr.rows.push_back(split(line));
+    tr.times.push_back(std::stod(tr.rows.back().at(0)));
+  }
+  return tr;
+}
+
+TEST(Cli, TrajectoryCsv) {
+  const json doc = prototype_document();
+  const Trajectory tr = run_with_trajectory();
+  ASSERT_GE(tr.header.size(), 2u) << "no header";
+  const std::set<std::string> columns(tr.header.begin(), tr.header.end());
+  EXPECT_EQ(columns.size(), tr.header.size()) << "duplicate columns";
+  EXPECT_EQ(tr.header[0], "t");
+  EXPECT_EQ(tr.header[1], "phase");
+  std::vector<std::string> expected{"phi", "ground_fx", "ground_fy", "spring_force", "energy", "angular_momentum"};
+  for (const json& b : doc["bodies"]) {
+    const std::string name = b["name"];
+    for (const char* c : {".x", ".y", ".theta"}) expected.push_back(name + c);
+    for (const auto& [point, xy] : b["points"].items()) {
+      expected.push_back(name + "." + point + ".x");
+      expected.push_back(name + "." + point + ".y");
+    }
+  }
+  for (const auto& c : expected) EXPECT_TRUE(columns.count(c)) << "no column " << c;
+
+  ASSERT_GE(tr.rows.size(), 2u);
+  for (std::size_t i = 0; i < tr.rows.size(); ++i) {
+    ASSERT_EQ(tr.rows[i].size(), tr.header.size()) << "row " << i + 1 << " has the wrong number of fields";
+    EXPECT_FALSE(tr.rows[i][1].empty()) << "row " << i + 1 << " has no phase";
+    if (i > 0) {
+      EXPECT_GE(tr.times[i], tr.times[i - 1]) << "row " << i + 1 << " goes back in time";
+    }
+  }
+  EXPECT_EQ(tr.times.front(), 0.0);
+}
+
+// Every event has a row at its exact time (numbers print round-trip in both outputs).
+TEST(Cli, TrajectoryHasARowAtEveryEvent) {
+  const Trajectory tr = run_with_trajectory();
+  ASSERT_FALSE(tr.times.empty());
+  ASSERT_TRUE(tr.result.contains("events"));
+  for (const json& e : tr.result["events"]) {
+    const double t = e["t"];
+    EXPECT_TRUE(std::find(tr.times.begin(), tr.times.end(), t) != tr.times.end())
+        << "no trajectory row at event " << e << " (last row at t = " << tr.times.back() << ")";
+  }
+}
+
+// --- Never a crash. ---------------------------------------------------------------------
+
+TEST(Cli, NoInputEndsInACrashOrAnInternalError) {
+  const TempFile garbage("\x01\x02{{{");
+  const TempFile not_object("42");
+  for (const auto& args : std::vector<std::vector<std::string>>{
+           {"validate", garbage.path},
+           {"validate", not_object.path},
+           {"run", prototype_path(), "--set", "/bodies=[]"},
+           {"run", prototype_path(), "--set", "/bodies/0={}"},
+           {"run", prototype_path(), "--set", "/epj=null"},
+           {"run", prototype_path(), "--set", "/ground/initial_contacts=[\"body.nose\",\"body.nose\"]"},
+           {"run", prototype_path(), "--set", "/solver={\"max_steps\": 1e300}"},  // would overflow a long
+           {"run", prototype_path(), "--set", "/joints/0/child=\"body\""},
+       }) {
+    const CliResult r = run_cli(args);
+    EXPECT_TRUE(user_error(r)) << args.back();
+  }
+}
+
+}  // namespace
+}  // namespace jumpsim

@@ -1,0 +1,409 @@
+// Loading a model (core/load.hpp): every user error is a jumpsim::InputError that names the
+// file and the JSON pointer of the offending value and says what is wrong. The cases start
+// from configs/prototype.json and rely only on its structure, never on its numbers.
+#include "core/load.hpp"
+#include "support.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace jumpsim {
+namespace {
+
+using nlohmann::json;
+using test::model_from;
+using test::prototype_document;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+const std::string kFile = "model_under_test.json";
+
+json::json_pointer ptr(const std::string& p) { return json::json_pointer(p); }
+
+json with(json doc, const std::string& pointer, const json& value) {
+  doc[ptr(pointer)] = value;
+  return doc;
+}
+
+json without(json doc, const std::string& pointer) {
+  const json::json_pointer p = ptr(pointer);
+  json& parent = doc.at(p.parent_pointer());
+  if (parent.is_array())
+    parent.erase(std::stoul(p.back()));
+  else
+    EXPECT_EQ(parent.erase(p.back()), 1u) << pointer << " is not in the document";
+  return doc;
+}
+
+int joint_named(const json& doc, const std::string& name) {
+  for (std::size_t i = 0; i < doc.at("joints").size(); ++i)
+    if (doc["joints"][i].at("name") == name) return static_cast<int>(i);
+  ADD_FAILURE() << "the prototype has no joint '" << name << "'";
+  return 0;
+}
+
+// Runs f, which must throw an InputError for `file` at `pointer` whose detail mentions `words`.
+template <class F>
+::testing::AssertionResult throws_input_error(F&& f, const std::string& file, const std::string& pointer,
+                                              const std::string& words) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    if (e.file() != file) return ::testing::AssertionFailure() << "file() is '" << e.file() << "', expected '" << file << "'";
+    if (e.pointer() != pointer)
+      return ::testing::AssertionFailure() << "pointer() is '" << e.pointer() << "', expected '" << pointer << "' (" << e.what() << ")";
+    if (e.detail().find(words) == std::string::npos)
+      return ::testing::AssertionFailure() << "detail '" << e.detail() << "' does not say '" << words << "'";
+    const std::string what = e.what();
+    if (what.find(file) == std::string::npos || what.find(pointer) == std::string::npos || what.find(words) == std::string::npos)
+      return ::testing::AssertionFailure() << "what() '" << what << "' lacks the file, the pointer or the reason";
+    if (what.find('\n') != std::string::npos) return ::testing::AssertionFailure() << "what() has a line break: " << what;
+    return ::testing::AssertionSuccess();
+  } catch (const std::exception& e) {
+    return ::testing::AssertionFailure() << "threw a non-InputError: " << e.what();
+  } catch (...) {
+    return ::testing::AssertionFailure() << "threw something that is not a std::exception";
+  }
+  return ::testing::AssertionFailure() << "did not throw (expected " << pointer << ": " << words << ")";
+}
+
+::testing::AssertionResult rejects(const json& doc, const std::string& pointer, const std::string& words) {
+  return throws_input_error([&] { model_from(doc, kFile); }, kFile, pointer, words);
+}
+
+// A temporary file removed at the end of the test.
+struct TempFile {
+  explicit TempFile(const std::string& text, const std::string& suffix = ".json") : path(test::write_temp(text, suffix)) {}
+  ~TempFile() { std::remove(path.c_str()); }
+  std::string path;
+};
+
+// The prototype as text, with the value at `pointer` replaced by a raw literal (JSON that
+// nlohmann cannot produce, like 1e999 or NaN).
+std::string prototype_text_with_literal(const std::string& pointer, const std::string& literal) {
+  const std::string marker = "@@literal@@";
+  std::string text = with(prototype_document(), pointer, marker).dump(2);
+  const auto at = text.find("\"" + marker + "\"");
+  EXPECT_NE(at, std::string::npos);
+  return text.replace(at, marker.size() + 2, literal);
+}
+
+// --- The reference model loads. ---------------------------------------------------------
+
+TEST(Load, PrototypeLoadsAndAssembles) {
+  const json doc = prototype_document();
+  const Model m = model_from(doc, kFile);
+  EXPECT_EQ(m.source, kFile);
+  ASSERT_EQ(m.bodies.size(), doc["bodies"].size());
+  for (std::size_t b = 0; b < m.bodies.size(); ++b) EXPECT_EQ(m.bodies[b].name, doc["bodies"][b]["name"]);
+  EXPECT_TRUE(m.has_epj());
+  EXPECT_EQ(m.initial_q.size(), m.dof_coordinates());
+  EXPECT_TRUE(m.initial_q.allFinite());
+}
+
+TEST(Load, PrototypeFileLoads) {
+  const std::string path = test::source_path("configs/prototype.json");
+  const Model m = load_model_file(path);
+  EXPECT_EQ(m.source, path);
+  EXPECT_TRUE(m.epj.enabled);
+}
+
+// --- Unknown keys, at every level. ------------------------------------------------------
+
+class UnknownKey : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(UnknownKey, IsRejectedWhereItIs) {
+  const std::string pointer = GetParam();
+  EXPECT_TRUE(rejects(with(prototype_document(), pointer, 1.0), pointer, "unknown key"));
+}
+
+INSTANTIATE_TEST_SUITE_P(Load, UnknownKey,
+                         ::testing::Values("/bogus", "/epj/stiffnes", "/epj/release/angel", "/bodies/0/mas",
+                                           "/bodies/3/colour", "/joints/0/axis", "/couplings/0/gain",
+                                           "/torsion_springs/0/preload_x", "/stops/0/locked", "/ground/friction",
+                                           "/solver/rtoll", "/outputs/bdy"));
+
+TEST(Load, KeyWithSlashIsEscapedInThePointer) {
+  EXPECT_TRUE(rejects(with(prototype_document(), "/epj/a~1b", 1.0), "/epj/a~1b", "unknown key"));
+}
+
+// Named points are a map from names to [x, y]: any name is a point, any other value is wrong.
+TEST(Load, NamedPointMustBeTwoNumbers) {
+  const json doc = prototype_document();
+  EXPECT_TRUE(rejects(with(doc, "/bodies/0/points/nose", {{"x", 0.1}, {"y", 0.0}}), "/bodies/0/points/nose", "expected [x, y]"));
+  EXPECT_TRUE(rejects(with(doc, "/bodies/0/points/extra", json::array({0.1, 0.0, 0.0})), "/bodies/0/points/extra", "expected [x, y]"));
+  EXPECT_TRUE(rejects(with(doc, "/bodies/1/points", json::array({1, 2})), "/bodies/1/points", "expected an object"));
+  EXPECT_NO_THROW(model_from(with(doc, "/bodies/0/points/extra", json::array({0.1, 0.0})), kFile));
+}
+
+// --- Wrong types. -----------------------------------------------------------------------
+
+struct Case {
+  const char* pointer;  // where the value goes
+  json value;
+  const char* words;                // what the message must say
+  const char* reported = nullptr;   // the pointer reported, if not `pointer`
+};
+std::ostream& operator<<(std::ostream& o, const Case& c) { return o << c.pointer << " = " << c.value.dump(); }
+
+class WrongType : public ::testing::TestWithParam<Case> {};
+
+TEST_P(WrongType, IsRejected) {
+  const Case& c = GetParam();
+  EXPECT_TRUE(rejects(with(prototype_document(), c.pointer, c.value), c.reported ? c.reported : c.pointer, c.words));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Load, WrongType,
+    ::testing::Values(Case{"/bodies/0/mass", "heavy", "expected a number"}, Case{"/bodies/0/inertia", nullptr, "expected a number"},
+                      Case{"/gravity", json::array({9.81}), "expected a number"}, Case{"/bodies/0/name", 5, "expected a string"},
+                      Case{"/name", false, "expected a string"}, Case{"/epj/enabled", "yes", "expected a boolean"},
+                      Case{"/stops/0/lock", 1, "expected a boolean"}, Case{"/bodies", json::object(), "expected an array"},
+                      Case{"/bodies/0", 5, "expected an object"}, Case{"/epj", json::array(), "expected an object"},
+                      Case{"/epj/release", 3, "expected an object"}, Case{"/solver", "fast", "expected an object"},
+                      Case{"/bodies/0/com", json::array({1.0}), "expected [x, y]"},
+                      Case{"/bodies/0/com", json::array({"a", "b"}), "expected [x, y]"},
+                      Case{"/bodies/1/outline/0", json::array({0.0, "a"}), "expected [x, y]"},
+                      Case{"/joints/0/parent_point", 3, "expected [x, y]"},
+                      Case{"/ground/initial_contacts/0", 1, "expected \"body.point\""},
+                      Case{"/ground/foot", "tibia", "expected \"body.point\""}));
+
+// --- Missing required values. -----------------------------------------------------------
+
+class MissingValue : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(MissingValue, IsRejected) {
+  const std::string pointer = GetParam();
+  EXPECT_TRUE(rejects(without(prototype_document(), pointer), pointer, "missing required value"));
+}
+
+INSTANTIATE_TEST_SUITE_P(Load, MissingValue,
+                         ::testing::Values("/bodies", "/ground", "/ground/foot", "/bodies/0/name", "/bodies/0/mass",
+                                           "/bodies/1/inertia", "/bodies/2/com", "/epj/body", "/epj/stiffness",
+                                           "/epj/phi0", "/epj/release", "/joints/0/parent", "/joints/0/child_point",
+                                           "/couplings/0/ratio", "/torsion_springs/0/rest_angle"));
+
+// --- Non-positive physical constants. ---------------------------------------------------
+
+class NotPositive : public ::testing::TestWithParam<Case> {};
+
+TEST_P(NotPositive, IsRejected) {
+  const Case& c = GetParam();
+  EXPECT_TRUE(rejects(with(prototype_document(), c.pointer, c.value), c.reported ? c.reported : c.pointer, c.words));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Load, NotPositive,
+    ::testing::Values(Case{"/bodies/0/mass", 0, "must be positive"}, Case{"/bodies/2/mass", -0.01, "must be positive"},
+                      Case{"/bodies/0/inertia", 0.0, "must be positive"}, Case{"/bodies/3/inertia", -1e-6, "must be positive"},
+                      Case{"/epj/stiffness", 0, "must be positive"}, Case{"/epj/stiffness", -1566, "must be positive"},
+                      Case{"/torsion_springs/0/stiffness", 0.0, "must be positive"},
+                      Case{"/epj/natural_length", 0.0, "must be positive"}, Case{"/ground/mu", 0.0, "must be positive"},
+                      Case{"/epj/damping", -1.0, "must not be negative"}, Case{"/gravity", -9.81, "must not be negative"},
+                      Case{"/solver/rtol", 0.0, "must be positive"}, Case{"/outputs/trajectory_step", -0.001, "must be positive"},
+                      // max_steps is cast to a long: it must be a whole number in range
+                      Case{"/solver/max_steps", 0.5, "whole number"}, Case{"/solver/max_steps", 1e300, "whole number"}));
+
+// --- NaN and infinity. ------------------------------------------------------------------
+
+class NotFinite : public ::testing::TestWithParam<Case> {};
+
+TEST_P(NotFinite, IsRejected) {  // as a library caller can hand them over
+  const Case& c = GetParam();
+  EXPECT_TRUE(rejects(with(prototype_document(), c.pointer, c.value), c.reported ? c.reported : c.pointer, c.words));
+}
+
+INSTANTIATE_TEST_SUITE_P(Load, NotFinite,
+                         ::testing::Values(Case{"/epj/stiffness", kInf, "must be finite"}, Case{"/epj/stiffness", -kInf, "must be finite"},
+                                           Case{"/bodies/0/mass", kNaN, "must be finite"}, Case{"/bodies/1/inertia", kInf, "must be finite"},
+                                           Case{"/gravity", kNaN, "must be finite"}, Case{"/joints/1/angle", kInf, "must be finite"},
+                                           // a point is reported as the pair it belongs to
+                                           Case{"/bodies/0/com/1", kNaN, "must be finite", "/bodies/0/com"},
+                                           Case{"/bodies/1/outline/2/0", kInf, "must be finite", "/bodies/1/outline/2"}));
+
+class LiteralInFile : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(LiteralInFile, OverflowingNumberIsNotFinite) {
+  const std::string pointer = GetParam();
+  const TempFile f(prototype_text_with_literal(pointer, "1e999"));
+  EXPECT_TRUE(throws_input_error([&] { load_model_file(f.path); }, f.path, pointer, "must be finite"));
+  const TempFile g(prototype_text_with_literal(pointer, "-1e999"));
+  EXPECT_TRUE(throws_input_error([&] { load_model_file(g.path); }, g.path, pointer, "must be finite"));
+}
+
+// The pointer follows the parser through objects and arrays, before and after other arrays.
+INSTANTIATE_TEST_SUITE_P(Load, LiteralInFile,
+                         ::testing::Values("/epj/stiffness", "/gravity", "/bodies/0/mass", "/bodies/3/inertia",
+                                           "/bodies/2/com/1", "/bodies/1/outline/3/0", "/bodies/0/points/nose/0",
+                                           "/joints/1/parent_point", "/solver/rtol"));
+
+TEST(Load, NanLiteralIsInvalidJsonAtItsValue) {
+  const TempFile f(prototype_text_with_literal("/epj/stiffness", "NaN"));
+  EXPECT_TRUE(throws_input_error([&] { load_model_file(f.path); }, f.path, "/epj/stiffness", "invalid JSON"));
+  const TempFile g(prototype_text_with_literal("/bodies/1/mass", "Infinity"));
+  EXPECT_TRUE(throws_input_error([&] { load_model_file(g.path); }, g.path, "/bodies/1/mass", "invalid JSON"));
+}
+
+TEST(Load, SyntaxErrorNamesTheFile) {
+  const TempFile f(R"({ "bodies": [ { "name": "a", )");
+  EXPECT_TRUE(throws_input_error([&] { load_model_file(f.path); }, f.path, "/bodies/0/name", "invalid JSON"));
+  const TempFile empty("");
+  EXPECT_TRUE(throws_input_error([&] { load_model_file(empty.path); }, empty.path, "", "invalid JSON"));
+}
+
+TEST(Load, DocumentMustBeAnObject) {
+  const TempFile f("[1, 2]");
+  EXPECT_TRUE(throws_input_error([&] { load_model_file(f.path); }, f.path, "", "expected an object"));
+}
+
+TEST(Load, MissingFile) {
+  const std::string path = "/nonexistent/jumpsim/model.json";
+  EXPECT_TRUE(throws_input_error([&] { load_model_file(path); }, path, "", "cannot open file"));
+  EXPECT_TRUE(throws_input_error([&] { read_json_file(path); }, path, "", "cannot open file"));
+}
+
+TEST(Load, DirectoryIsNotAModel) {
+  const std::string dir = test::source_path("configs");
+  EXPECT_TRUE(throws_input_error([&] { load_model_file(dir); }, dir, "", "cannot read file"));
+}
+
+// --- Poses that cannot be assembled. ----------------------------------------------------
+
+TEST(Load, PoseWithoutTheKneeAngleCannotBeAssembled) {
+  const json doc = prototype_document();
+  const std::string knee = "/joints/" + std::to_string(joint_named(doc, "knee")) + "/angle";
+  EXPECT_TRUE(rejects(without(doc, knee), "/joints", "cannot be assembled"));
+}
+
+TEST(Load, TooManyInitialContactsCannotBeAssembled) {
+  EXPECT_TRUE(rejects(with(prototype_document(), "/ground/initial_contacts", {"body.nose", "body.tail"}), "/joints",
+                      "cannot be assembled"));
+}
+
+// Putting the top of the body on the ground turns the robot over: some outline vertex ends
+// up below the ground, reported at that body's outline.
+TEST(Load, InitialContactThatBuriesTheRobot) {
+  const json doc = with(prototype_document(), "/ground/initial_contacts", {"body.top_front"});
+  try {
+    model_from(doc, kFile);
+    ADD_FAILURE() << "a pose with the body's top on the ground was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), kFile);
+    EXPECT_TRUE(e.pointer().rfind("/bodies/", 0) == 0 && e.pointer().ends_with("/outline")) << e.what();
+    EXPECT_NE(e.detail().find("below the ground"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Load, InitialContactListedTwiceOrOnTheFoot) {
+  const json doc = prototype_document();
+  const std::string foot = doc["ground"]["foot"];
+  EXPECT_TRUE(rejects(with(doc, "/ground/initial_contacts", {"body.nose", "body.nose"}), "/ground/initial_contacts/1", "listed twice"));
+  EXPECT_TRUE(rejects(with(doc, "/ground/initial_contacts", {foot}), "/ground/initial_contacts/0", "foot"));
+}
+
+// --- References to bodies, joints and points by name. -----------------------------------
+
+TEST(Load, UnknownBodyName) {
+  const json doc = prototype_document();
+  EXPECT_TRUE(rejects(with(doc, "/joints/0/parent", "thorax"), "/joints/0/parent", "no body named 'thorax'"));
+  EXPECT_TRUE(rejects(with(doc, "/joints/1/child", "thorax"), "/joints/1/child", "no body named 'thorax'"));
+  EXPECT_TRUE(rejects(with(doc, "/epj/module", "thorax"), "/epj/module", "no body named 'thorax'"));
+  EXPECT_TRUE(rejects(with(doc, "/outputs/body", "thorax"), "/outputs/body", "no body named 'thorax'"));
+  EXPECT_TRUE(rejects(with(doc, "/ground/foot", "leg.foot"), "/ground/foot", "no body named 'leg'"));
+  EXPECT_TRUE(rejects(with(doc, "/ground/initial_contacts/0", "head.nose"), "/ground/initial_contacts/0", "no body named 'head'"));
+}
+
+TEST(Load, UnknownJointName) {
+  const json doc = prototype_document();
+  EXPECT_TRUE(rejects(with(doc, "/couplings/0/driver", "ankle"), "/couplings/0/driver", "no joint named 'ankle'"));
+  EXPECT_TRUE(rejects(with(doc, "/couplings/0/joint", "ankle"), "/couplings/0/joint", "no joint named 'ankle'"));
+  EXPECT_TRUE(rejects(with(doc, "/epj/release/joint", "ankle"), "/epj/release/joint", "no joint named 'ankle'"));
+  EXPECT_TRUE(rejects(with(doc, "/torsion_springs/0/joint", "ankle"), "/torsion_springs/0/joint", "no joint named 'ankle'"));
+  EXPECT_TRUE(rejects(with(doc, "/stops/0/joint", "ankle"), "/stops/0/joint", "no joint named 'ankle'"));
+}
+
+TEST(Load, UnknownPointName) {
+  const json doc = prototype_document();
+  EXPECT_TRUE(rejects(with(doc, "/joints/0/parent_point", "elbow"), "/joints/0/parent_point", "no point named 'elbow'"));
+  EXPECT_TRUE(rejects(with(doc, "/ground/foot", "tibia.toe"), "/ground/foot", "no point named 'toe'"));
+}
+
+TEST(Load, DuplicateBodyName) {
+  const json doc = prototype_document();
+  EXPECT_TRUE(rejects(with(doc, "/bodies/1/name", doc["bodies"][0]["name"]), "/bodies/1/name", "duplicate body name"));
+}
+
+// --- --set: parse_override and apply_override. ------------------------------------------
+
+TEST(Override, ParsesPointerAndJsonValue) {
+  Override o = parse_override("/epj/stiffness=1566", kFile);
+  EXPECT_EQ(o.pointer, "/epj/stiffness");
+  EXPECT_EQ(o.value, json(1566));
+  o = parse_override("/epj/enabled=false", kFile);
+  EXPECT_EQ(o.value, json(false));
+  o = parse_override(R"(/name="a=b")", kFile);  // split at the first '='
+  EXPECT_EQ(o.pointer, "/name");
+  EXPECT_EQ(o.value, json("a=b"));
+}
+
+TEST(Override, MalformedAssignment) {
+  for (const std::string bad : {"/epj/stiffness", "epj/stiffness=1", "=1566", ""})
+    EXPECT_TRUE(throws_input_error([&] { parse_override(bad, kFile); }, kFile, "", "--set expects /json/pointer=VALUE")) << bad;
+}
+
+TEST(Override, ValueIsNotJson) {
+  for (const std::string bad : {"/epj/stiffness=abc", "/epj/stiffness=", "/epj/stiffness=1 2", "/name='x'"}) {
+    const std::string pointer = bad.substr(0, bad.find('='));
+    EXPECT_TRUE(throws_input_error([&] { parse_override(bad, kFile); }, kFile, pointer, "not JSON")) << bad;
+  }
+}
+
+TEST(Override, OverflowingNumberIsNotFinite) {
+  EXPECT_TRUE(throws_input_error([&] { parse_override("/epj/stiffness=1e999", kFile); }, kFile, "/epj/stiffness", "must be finite"));
+  EXPECT_TRUE(throws_input_error([&] { parse_override("/bodies/0/mass=-1e999", kFile); }, kFile, "/bodies/0/mass", "must be finite"));
+}
+
+TEST(Override, PointerMustNameAnExistingValue) {
+  const json original = prototype_document();
+  for (const std::string pointer : {"/epj/stiff", "/bodies/9/mass", "/bodies/-/mass", "/bodies/x/mass", "/bodies/01/mass",
+                                    "/epj/stiffness/x", "/bogus", "/epj/release/time"}) {
+    json doc = original;
+    EXPECT_TRUE(throws_input_error([&] { apply_override(doc, {pointer, 1.0}, kFile); }, kFile, pointer, "no such value")) << pointer;
+    EXPECT_EQ(doc, original) << "a failed override must leave the document alone";
+  }
+  json doc = original;
+  EXPECT_TRUE(throws_input_error([&] { apply_override(doc, {"/~2", 1.0}, kFile); }, kFile, "/~2", "not a valid JSON pointer"));
+}
+
+TEST(Override, ReplacesTheValue) {
+  json doc = prototype_document();
+  apply_override(doc, parse_override("/epj/stiffness=2000", kFile), kFile);
+  EXPECT_EQ(doc["epj"]["stiffness"], json(2000));
+  EXPECT_EQ(model_from(doc, kFile).epj.stiffness, 2000.0);
+}
+
+TEST(Override, LoadModelFileAppliesThemInOrder) {
+  const std::string path = test::source_path("configs/prototype.json");
+  const Model m = load_model_file(path, {parse_override("/epj/stiffness=1000", path), parse_override("/epj/stiffness=1234", path),
+                                         parse_override("/epj/enabled=false", path)});
+  EXPECT_EQ(m.epj.stiffness, 1234.0);
+  EXPECT_FALSE(m.epj.enabled);
+  EXPECT_EQ(m.document["epj"]["stiffness"], json(1234));
+}
+
+TEST(Override, BadValuesAreReportedAgainstTheFile) {
+  const std::string path = test::source_path("configs/prototype.json");
+  EXPECT_TRUE(throws_input_error([&] { load_model_file(path, {parse_override("/epj/stiffness=0", path)}); }, path,
+                                 "/epj/stiffness", "must be positive"));
+  EXPECT_TRUE(throws_input_error([&] { load_model_file(path, {parse_override("/bodies/0/mass=\"1\"", path)}); }, path,
+                                 "/bodies/0/mass", "expected a number"));
+  EXPECT_TRUE(throws_input_error([&] { load_model_file(path, {{"/epj/stiffness", kInf}}); }, path, "/epj/stiffness", "must be finite"));
+  EXPECT_TRUE(throws_input_error([&] { load_model_file(path, {{"/epj/stiffnes", 1.0}}); }, path, "/epj/stiffnes", "no such value"));
+}
+
+}  // namespace
+}  // namespace jumpsim
