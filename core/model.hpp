@@ -128,7 +128,7 @@ enum class IntegrationMethod { adams, bdf };
 
 struct SolverSettings {
   IntegrationMethod method = IntegrationMethod::adams;
-  double rtol = 1e-9;
+  double rtol = 2e-10;  // drift ~ rtol x |position| (~1 m in flight) stays < 1e-9 m
   double atol_position = 1e-10;  // m and rad
   double atol_velocity = 1e-8;   // m/s and rad/s
   double t_max = 2.0;            // s, simulated time limit

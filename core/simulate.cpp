@@ -14,6 +14,7 @@
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -25,9 +26,16 @@ namespace jumpsim {
 
 namespace {
 
+// CVodeGetReturnFlagName hands back a malloc'ed string.
+std::string flag_name(int flag) {
+  char* name = CVodeGetReturnFlagName(flag);
+  std::string out = name ? name : "unknown flag";
+  free(name);
+  return out;
+}
+
 void check(int flag, const char* function) {
-  if (flag < 0)
-    throw std::runtime_error(std::string(function) + " failed: " + CVodeGetReturnFlagName(flag));
+  if (flag < 0) throw std::runtime_error(std::string(function) + " failed: " + flag_name(flag));
 }
 
 Workspace& workspace_of(void* user) { return *static_cast<Integrator*>(user)->ws; }
@@ -61,8 +69,7 @@ int project_fn(realtype, N_Vector ycur, N_Vector corr, realtype, N_Vector err, v
   load_state(ws, y);
   Eigen::VectorXd& q = ws.dq;  // projected positions, in preallocated scratch
   q = ws.q;
-  project_positions(ws, q, ws.integrator->proj_tol);
-  project_velocities(ws, q, ws.v);
+  project_state(ws, q, ws.v, ws.integrator->proj_tol);
   double* c = N_VGetArrayPointer(corr);
   for (int i = 0; i < ws.n; ++i) {
     c[i] = q[i] - y[i];
@@ -77,6 +84,12 @@ int project_fn(realtype, N_Vector ycur, N_Vector corr, realtype, N_Vector err, v
   return 0;
 }
 
+// CVODE reports failures through this instead of printing to stderr: a failed step is a
+// result with status solver_failure, and the message goes into it.
+void keep_error(int, const char* module, const char* function, char* msg, void* user) {
+  static_cast<Integrator*>(user)->last_error = std::string(module) + "." + function + ": " + msg;
+}
+
 // One-time CVODE set-up for this workspace's model (the sizes never change).
 void create_integrator(Workspace& ws, const Model& m) {
   auto integ = std::make_unique<Integrator>();
@@ -88,14 +101,16 @@ void create_integrator(Workspace& ws, const Model& m) {
   I.atol = N_VNew_Serial(I.n, I.ctx);
   if (!I.y || !I.atol) throw std::runtime_error("N_VNew_Serial failed");
   N_VConst(0.0, I.y);
-  I.mem = CVodeCreate(CV_BDF, I.ctx);
+  const bool bdf = m.solver.method == IntegrationMethod::bdf;
+  I.mem = CVodeCreate(bdf ? CV_BDF : CV_ADAMS, I.ctx);
   if (!I.mem) throw std::runtime_error("CVodeCreate failed");
   check(CVodeInit(I.mem, rhs, 0.0, I.y), "CVodeInit");
   check(CVodeSetUserData(I.mem, &I), "CVodeSetUserData");
+  check(CVodeSetErrHandlerFn(I.mem, keep_error, &I), "CVodeSetErrHandlerFn");
   I.nls = SUNNonlinSol_FixedPoint(I.y, 0, I.ctx);
   if (!I.nls) throw std::runtime_error("SUNNonlinSol_FixedPoint failed");
   check(CVodeSetNonlinearSolver(I.mem, I.nls), "CVodeSetNonlinearSolver");
-  check(CVodeSetProjFn(I.mem, project_fn), "CVodeSetProjFn");
+  if (bdf) check(CVodeSetProjFn(I.mem, project_fn), "CVodeSetProjFn");
   const GuardTable gt = guard_table(m);
   I.roots.assign(gt.count, 0);
   check(CVodeRootInit(I.mem, gt.count, root_fn), "CVodeRootInit");
@@ -233,7 +248,9 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
     if (flag < 0) {
       h_.terminal = true;
       h_.status = Status::solver_failure;
-      h_.message = std::string("CVode: ") + CVodeGetReturnFlagName(flag) + " at t = " + format_number(t);
+      h_.message = "CVode: " + flag_name(flag) + " at t = " + format_number(t) +
+                   (I.last_error.empty() ? "" : " (" + I.last_error + ")");
+      I.last_error.clear();
       r_.steps += steps;
       return false;
     }
@@ -251,8 +268,10 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
       for (int g = 0; g < gt.count && !h_.terminal; ++g) {
         if (I.roots[g] == 0) continue;
         if (is_observer(ws_, h_, g, q)) {
+          const std::size_t recorded = r_.events.size();
           apply_reset(ws_, h_, g, t, q, v, r_);
           track_height(t, q, v);
+          if (opt_.trajectory && r_.events.size() > recorded) sample(t, q, v, false);  // the apex row
           continue;
         }
         if (!sampled && opt_.trajectory) sample(t, q, v, false), sampled = true;
@@ -289,18 +308,32 @@ void Run::ballistic_finish(double t, const Eigen::VectorXd& q, const Eigen::Vect
   r_.omega_final = b.omega;
   r_.events.push_back({"rigid", t});
   const double ta = b.apex_time();
-  if (ta > t) {
+  const Touchdown td = find_touchdown(m_, b, m_.solver.t_max);
+  const double t_end = td.found ? td.t : m_.solver.t_max;
+  const bool apex_inside = ta > t && ta < t_end;  // not at t = inf without gravity, nor after the landing
+  if (apex_inside) {
     r_.t_apex = ta;
     r_.events.push_back({"apex", ta});
     max_com_y_ = std::max(max_com_y_, b.com_at(ta).y());
+  } else if (ta > t) {  // still rising when the flight ends: its highest point is its end
+    r_.t_apex = t_end;
+    max_com_y_ = std::max(max_com_y_, b.com_at(t_end).y());
   }
-  const Touchdown td = find_touchdown(m_, b, m_.solver.t_max);
   Eigen::VectorXd qs, vs;
   if (opt_.trajectory) {
-    const double t_end = td.found ? td.t : m_.solver.t_max;
+    bool apex_pending = apex_inside;  // the apex event gets its own row, in time order
     for (; next_sample_ < t_end; next_sample_ += m_.outputs.trajectory_step) {
+      if (apex_pending && ta <= next_sample_) {
+        b.state_at(ta, qs, vs);
+        sample(ta, qs, vs, true);
+        apex_pending = false;
+      }
       b.state_at(next_sample_, qs, vs);
       sample(next_sample_, qs, vs, true);
+    }
+    if (apex_pending) {
+      b.state_at(ta, qs, vs);
+      sample(ta, qs, vs, true);
     }
   }
   if (!td.found) {
