@@ -2,6 +2,8 @@
 
 #include "kinematics.hpp"
 
+#include <algorithm>
+
 namespace jumpsim {
 
 Mode initial_mode(const Model& model) {
@@ -31,6 +33,42 @@ RowLayout layout_rows(const Model& model, const Mode& mode) {
   for (std::size_t c = 0; c < model.contacts.size(); ++c)
     if (mode.contact_active[c]) l.contact_row[c] = l.rows++;
   return l;
+}
+
+void rows_by_body(const Model& model, const RowLayout& layout, std::vector<std::vector<int>>& out) {
+  out.assign(model.bodies.size(), {});
+  auto touch = [&](int body, int row) {
+    if (out[body].empty() || out[body].back() != row) out[body].push_back(row);
+  };
+  auto joint_rows = [&](const Joint& j, int row) {
+    touch(j.parent, row);
+    touch(j.child, row);
+  };
+  int row = 0;
+  for (const Joint& j : model.joints) {
+    joint_rows(j, row);
+    joint_rows(j, row + 1);
+    row += 2;
+  }
+  for (const Coupling& cp : model.couplings) {
+    for (int b : {model.joints[cp.joint].parent, model.joints[cp.joint].child, model.joints[cp.driver].parent,
+                  model.joints[cp.driver].child})
+      touch(b, row);
+    ++row;
+  }
+  if (layout.epj_row >= 0) joint_rows(model.joints[model.epj_joint], layout.epj_row);
+  for (std::size_t s = 0; s < model.stops.size(); ++s)
+    if (layout.stop_row[s] >= 0) joint_rows(model.joints[model.stops[s].joint], layout.stop_row[s]);
+  if (layout.foot_row >= 0) {
+    touch(model.foot.point.body, layout.foot_row);
+    touch(model.foot.point.body, layout.foot_row + 1);
+  }
+  for (std::size_t k = 0; k < model.contacts.size(); ++k)
+    if (layout.contact_row[k] >= 0) touch(model.contacts[k].body, layout.contact_row[k]);
+  for (auto& rows : out) {  // rows are added in layout order except the coupling's repeated bodies
+    std::sort(rows.begin(), rows.end());
+    rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
+  }
 }
 
 namespace {

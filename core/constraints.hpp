@@ -9,6 +9,8 @@
 
 #include <Eigen/Core>
 
+#include <vector>
+
 namespace jumpsim {
 
 struct ConstraintEval {
@@ -16,6 +18,10 @@ struct ConstraintEval {
   Eigen::VectorXd c;      // position residual
   Eigen::VectorXd gamma;  // velocity product
 };
+
+// For each body, the rows of the current layout that involve it (the sparsity of J, fixed
+// within a mode), in increasing order.
+void rows_by_body(const Model& model, const RowLayout& layout, std::vector<std::vector<int>>& out);
 
 void evaluate_constraints(const Model& model, const Mode& mode, const RowLayout& layout, const Eigen::VectorXd& q,
                           const Eigen::VectorXd& v, ConstraintEval& out);

@@ -8,16 +8,28 @@ namespace jumpsim {
 
 namespace {
 
-// Factorises J M^-1 J^T for the rows currently in ws.constraints.J.
+// Factorises A = J M^-1 J^T (Cholesky) for the rows currently in ws.constraints.J.
+// M is block-diagonal per body and a row touches at most four bodies, so A is summed body
+// by body over the rows that involve each: a few hundred multiply-adds instead of the
+// m^2 n of a dense product.
 bool factorize(Workspace& ws) {
   if (ws.layout.rows == 0) return true;
-  // The matrices are small (a dozen rows): coefficient-wise products beat the blocked GEMM.
-  ws.WJt.noalias() = ws.inv_mass.asDiagonal() * ws.constraints.J.transpose();
-  ws.A.noalias() = ws.constraints.J.lazyProduct(ws.WJt);
-  ws.ldlt.compute(ws.A);
-  if (ws.ldlt.info() != Eigen::Success) return false;
-  const double scale = ws.A.diagonal().cwiseAbs().maxCoeff();
-  return ws.ldlt.vectorD().cwiseAbs().minCoeff() > 1e-13 * scale;
+  const Eigen::MatrixXd& J = ws.constraints.J;
+  ws.WJt.noalias() = ws.inv_mass.asDiagonal() * J.transpose();
+  ws.A.setZero();
+  for (std::size_t b = 0; b < ws.rows_of_body.size(); ++b) {
+    const std::vector<int>& rows = ws.rows_of_body[b];
+    const int c = 3 * static_cast<int>(b);
+    for (std::size_t i = 0; i < rows.size(); ++i)
+      for (std::size_t j = 0; j <= i; ++j)  // rows ascending: (rows[i], rows[j]) is in the lower triangle
+        ws.A(rows[i], rows[j]) += J(rows[i], c) * ws.WJt(c, rows[j]) + J(rows[i], c + 1) * ws.WJt(c + 1, rows[j]) +
+                                  J(rows[i], c + 2) * ws.WJt(c + 2, rows[j]);
+  }
+  ws.llt.compute(ws.A);  // reads the lower triangle
+  if (ws.llt.info() != Eigen::Success) return false;
+  // Dependent rows show up as a vanishing pivot.
+  const double scale = ws.A.diagonal().maxCoeff();
+  return ws.llt.matrixLLT().diagonal().cwiseAbs2().minCoeff() > 1e-13 * scale;
 }
 
 }  // namespace
@@ -32,7 +44,7 @@ bool solve_dynamics(Workspace& ws, const Eigen::VectorXd& q, const Eigen::Vector
   if (!factorize(ws)) return false;
   ws.rhs = -ws.constraints.gamma;
   ws.rhs.noalias() -= ws.WJt.transpose() * ws.f;
-  ws.lambda = ws.ldlt.solve(ws.rhs);
+  ws.lambda = ws.llt.solve(ws.rhs);
   ws.a = ws.inv_mass.cwiseProduct(ws.f);
   ws.a.noalias() += ws.WJt * ws.lambda;
   return true;
@@ -46,7 +58,7 @@ double project_positions(Workspace& ws, Eigen::VectorXd& q, double tol, int max_
     residual = ws.constraints.c.cwiseAbs().maxCoeff();
     if (residual <= tol || it == max_iter) break;
     if (!factorize(ws)) break;
-    ws.row_scratch = ws.ldlt.solve(ws.constraints.c);
+    ws.row_scratch = ws.llt.solve(ws.constraints.c);
     q.noalias() -= ws.WJt * ws.row_scratch;
   }
   return residual;
@@ -57,7 +69,7 @@ void project_velocities(Workspace& ws, const Eigen::VectorXd& q, Eigen::VectorXd
   evaluate_constraints(*ws.model, ws.mode, ws.layout, q, v, ws.constraints);
   if (!factorize(ws)) return;
   ws.rhs.noalias() = ws.constraints.J * v;
-  ws.row_scratch = ws.ldlt.solve(ws.rhs);
+  ws.row_scratch = ws.llt.solve(ws.rhs);
   v.noalias() -= ws.WJt * ws.row_scratch;
 }
 
@@ -68,7 +80,7 @@ void project_state(Workspace& ws, Eigen::VectorXd& q, Eigen::VectorXd& v, double
     if (!factorize(ws)) return;
     const double residual = ws.constraints.c.cwiseAbs().maxCoeff();
     if (residual > tol) {
-      ws.row_scratch = ws.ldlt.solve(ws.constraints.c);
+      ws.row_scratch = ws.llt.solve(ws.constraints.c);
       q.noalias() -= ws.WJt * ws.row_scratch;
     }
     // Newton converges quadratically from a drift of ~tolerance: after one step the
@@ -76,7 +88,7 @@ void project_state(Workspace& ws, Eigen::VectorXd& q, Eigen::VectorXd& v, double
     if (residual <= 1e3 * tol || residual <= tol) break;
   }
   ws.rhs.noalias() = ws.constraints.J * v;
-  ws.row_scratch = ws.ldlt.solve(ws.rhs);
+  ws.row_scratch = ws.llt.solve(ws.rhs);
   v.noalias() -= ws.WJt * ws.row_scratch;
 }
 
@@ -84,7 +96,7 @@ void project_tangent(Workspace& ws, Eigen::Ref<Eigen::VectorXd> x) {
   // Uses the factorisation left by the last project_velocities at the same q.
   if (ws.layout.rows == 0) return;
   ws.rhs.noalias() = ws.constraints.J * x;
-  ws.row_scratch = ws.ldlt.solve(ws.rhs);
+  ws.row_scratch = ws.llt.solve(ws.rhs);
   x.noalias() -= ws.WJt * ws.row_scratch;
 }
 
@@ -93,7 +105,7 @@ void apply_impulse(Workspace& ws, const Eigen::VectorXd& q, Eigen::VectorXd& v) 
   evaluate_constraints(*ws.model, ws.mode, ws.layout, q, v, ws.constraints);
   factorize(ws);
   ws.rhs.noalias() = -(ws.constraints.J * v);
-  ws.lambda = ws.ldlt.solve(ws.rhs);
+  ws.lambda = ws.llt.solve(ws.rhs);
   v.noalias() += ws.WJt * ws.lambda;
 }
 

@@ -30,9 +30,9 @@ void Workspace::set_mode(const Mode& new_mode) {
   row_scratch.resize(m);
   WJt.resize(n, m);
   A.resize(m, m);
-  // Factorising a matrix of the new size sizes the LDLT's storage here, once per mode,
-  // and leaves it in a defined state (a default-sized LDLT copied in would not be).
-  ldlt.compute(Eigen::MatrixXd::Identity(m, m));
+  // Factorising a matrix of the new size sizes the LLT's storage here, once per mode.
+  llt.compute(Eigen::MatrixXd::Identity(m, m));
+  rows_by_body(*model, layout, rows_of_body);
 }
 
 Workspace::~Workspace() = default;

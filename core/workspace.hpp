@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 
 #include <memory>
+#include <vector>
 
 namespace jumpsim {
 
@@ -34,8 +35,9 @@ struct Workspace {
   ConstraintEval constraints;
   Eigen::VectorXd q, v, f, a, lambda, rhs, dq, row_scratch;
   Eigen::MatrixXd WJt;  // M^-1 J^T, n x rows
-  Eigen::MatrixXd A;    // J M^-1 J^T
-  Eigen::LDLT<Eigen::MatrixXd> ldlt;
+  Eigen::MatrixXd A;    // J M^-1 J^T (lower triangle)
+  Eigen::LLT<Eigen::MatrixXd> llt;
+  std::vector<std::vector<int>> rows_of_body;  // sparsity of J in this mode
   double dissipation = 0;  // W, from the last dynamics evaluation
 
   std::unique_ptr<Integrator> integrator;
