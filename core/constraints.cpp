@@ -116,7 +116,7 @@ void evaluate_constraints(const Model& model, const Mode& mode, const RowLayout&
   }
   if (layout.epj_row >= 0) {  // phi - phi0 >= 0 (held at 0 while shut or relocked)
     const Joint& j = model.joints[model.epj_joint];
-    angle_row(j.parent, j.child, 1.0, layout.epj_row, out);
+    angle_row(j.parent, j.child, model.epj.sense, layout.epj_row, out);
     out.c[layout.epj_row] = epj_opening(model, q);
   }
   for (std::size_t s = 0; s < model.stops.size(); ++s) {

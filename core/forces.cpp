@@ -40,7 +40,8 @@ Vec2 epj_point_d(const Model& m) {
 }
 Vec2 epj_point_c(const Model& m) {
   const Epj& e = m.epj;
-  return e.l_oc * Vec2(std::cos(e.d_angle + e.phi0), std::sin(e.d_angle + e.phi0)) - m.bodies[e.module].com;
+  const double angle_c = e.d_angle + e.sense * e.phi0;
+  return e.l_oc * Vec2(std::cos(angle_c), std::sin(angle_c)) - m.bodies[e.module].com;
 }
 
 double epj_phi(const Model& m, const Eigen::VectorXd& q) {

@@ -57,7 +57,7 @@ inline double joint_rate(const Model& m, const VectorXd& v, int j) {
   return v[3 * m.joints[j].child + 2] - v[3 * m.joints[j].parent + 2];
 }
 
-// The EPJ's opening beyond its stop: phi - phi0 = theta_module - theta_body.
-inline double epj_opening(const Model& m, const VectorXd& q) { return joint_angle(m, q, m.epj_joint); }
+// The EPJ's opening beyond its stop: phi - phi0 = sense (theta_module - theta_body).
+inline double epj_opening(const Model& m, const VectorXd& q) { return m.epj.sense * joint_angle(m, q, m.epj_joint); }
 
 }  // namespace jumpsim

@@ -364,6 +364,10 @@ class ModelBuilder {
     e.l_od = r.positive("l_od");
     e.d_angle = r.number("d_angle");
     e.phi0 = r.number("phi0");
+    const std::string opens = r.string("opens", "counterclockwise");
+    if (opens == "counterclockwise") e.sense = +1;
+    else if (opens == "clockwise") e.sense = -1;
+    else r.fail("opens", "expected \"counterclockwise\" or \"clockwise\", got '" + opens + "'");
     if (!(e.phi0 > 0 && e.phi0 < M_PI)) r.fail("phi0", "must lie in (0, pi): the angle between OC and OD");
     ObjectReader t(r.raw("release"), "/epj/release", file_);
     if (t.has("time") == t.has("joint")) t.fail("", "give either \"joint\" and \"angle\", or \"time\"");

@@ -102,9 +102,10 @@ struct ReleaseTrigger {
 // Geometry follows the paper's eq. (1)-(3): the module's frame has its origin at O and is
 // aligned with the body's frame while the switch is shut; D = O + l_od e(d_angle) on the
 // body, C = O + l_oc e(d_angle + phi0) on the module, so phi, the angle from OD to OC, is
-// phi0 + (theta_module - theta_body). Opening is phi growing (the module turning
-// counter-clockwise relative to the body, which stretches the spring); phi0 is a one-sided
-// stop and the switch relocks when phi returns to it.
+// phi0 + sense (theta_module - theta_body), with C at d_angle + sense phi0. Opening is phi
+// growing, which stretches the spring: the module turning counter-clockwise relative to the
+// body for sense = +1 (the paper's M_A on the leg), clockwise for sense = -1; phi0 is a
+// one-sided stop and the switch relocks when phi returns to it.
 struct Epj {
   bool enabled = true;
   int body = -1, module = -1;
@@ -115,6 +116,7 @@ struct Epj {
   double l_oc = 0, l_od = 0;        // m
   double d_angle = 0;               // rad, direction of OD in the body frame
   double phi0 = 0;                  // rad
+  double sense = +1;                // +1: opens counter-clockwise (module relative to body), -1: clockwise
   ReleaseTrigger release;
 
   Vec2 joint_point() const { return {joint_x, joint_y}; }

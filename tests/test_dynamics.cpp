@@ -212,6 +212,46 @@ TEST(Dynamics, DegenerateRowsAreReported) {
   EXPECT_EQ(free_dof(ws, m.initial_q, ws.layout.rows), 0);
 }
 
+// The applied forces behind solve_dynamics: springs and dampers are internal (no net force,
+// no net moment), gravity is the only external load, and their power is what the energy
+// function says it is: f . v = -dU/dt - dissipation.
+TEST(Dynamics, AppliedForcesAreInternalAndMatchTheEnergy) {
+  json doc = test::prototype_document();
+  if (doc.contains("epj")) doc["epj"]["damping"] = 0.7;
+  for (auto& s : doc["torsion_springs"]) s["damping"] = 0.003;
+  const Model m = model_from(doc);
+  const int n = m.dof_coordinates();
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  for (int trial = 0; trial < 10; ++trial) {
+    VectorXd q = m.initial_q, v(n), f(n);
+    for (int i = 0; i < n; ++i) {
+      q[i] += 0.05 * U(rng);  // anywhere, on the manifold or not
+      v[i] = 2 * U(rng);
+    }
+    const double dissipation = applied_forces(m, q, v, f);
+    EXPECT_GE(dissipation, 0.0);
+    Vec2 net = Vec2::Zero();
+    double moment = 0, weight_moment = 0, scale = 0;
+    for (std::size_t b = 0; b < m.bodies.size(); ++b) {
+      const int k = static_cast<int>(b);
+      const Vec2 fb(f[3 * k], f[3 * k + 1]);
+      net += fb;
+      moment += f[3 * k + 2] + cross(body_com(q, k), fb);  // about the world origin
+      weight_moment += cross(body_com(q, k), Vec2(0.0, -m.bodies[b].mass * m.gravity));
+      scale += fb.norm() + std::abs(f[3 * k + 2]);
+    }
+    EXPECT_NEAR(net.x(), 0.0, 1e-12 * scale);
+    EXPECT_NEAR(net.y(), -m.total_mass() * m.gravity, 1e-12 * scale);
+    EXPECT_NEAR(moment, weight_moment, 1e-12 * scale);
+    // Power balance against the potential energy (gravity + springs) along v.
+    const double h = 1e-6;
+    const Energy ep = energy(m, q + h * v, v), em = energy(m, q - h * v, v);
+    const double dU = ((ep.gravity + ep.elastic) - (em.gravity + em.elastic)) / (2 * h);
+    EXPECT_NEAR(f.dot(v), -dU - dissipation, 1e-6 * (std::abs(f.dot(v)) + dissipation + 1e-3));
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // project_positions / project_velocities
 

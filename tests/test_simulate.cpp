@@ -141,8 +141,8 @@ std::vector<double> crossings(const Trajectory& tr, const std::string& x, const 
   return out;
 }
 
-// Mean period from successive same-direction... all crossings: consecutive ones are half a
-// period apart for a symmetric oscillation.
+// Mean period from a run of crossings: consecutive ones are half a period apart for an
+// oscillation symmetric about the level.
 double period_from(const std::vector<double>& c) {
   if (c.size() < 3) throw std::runtime_error("too few crossings to measure a period");
   return 2.0 * (c.back() - c.front()) / static_cast<double>(c.size() - 1);
@@ -160,7 +160,7 @@ double elliptic_k(double k) {
 }
 
 // The CoM's vertical velocity on the first row after the take-off.
-double momentum_y_at_takeoff(const Model&, const Trajectory& tr) {
+double com_vy_after_takeoff(const Trajectory& tr) {
   for (std::size_t i = 0; i < tr.size(); ++i)
     if (tr.phase[i] == "flight" || tr.phase[i] == "rigid_flight") return tr.at(i, "com_vy");
   return kNaN;
@@ -272,8 +272,8 @@ TEST(Simulate, PendulumLargeAmplitudePeriodMatchesTheEllipticIntegral) {
 
 TEST(Simulate, PendulumConservesEnergy) {
   const Pendulum p;
-  // BDF is not symplectic: the energy error grows like (steps x rtol), ~1e-8 relative per
-  // period at rtol 1e-10. Two periods at rtol 1e-12 stay well inside 1e-9.
+  // Neither CVODE method is symplectic: the energy error grows like (steps x rtol), ~1e-8
+  // relative per period at rtol 1e-10 with BDF. Two periods at rtol 1e-12 stay inside 1e-9.
   const Model m = model_from(p.document(1.0, 2.0 * p.exact_period(1.0), 1e-12));
   const RunOutput run = run_with_trajectory(m);
   const EnergyCheck e = energy_check(m, run.trajectory);
@@ -374,7 +374,7 @@ TEST(Simulate, ZeroGravityFlightHasNoApex) {
   SCOPED_TRACE(events);
   ASSERT_NE(find_event(r, "takeoff"), nullptr) << "the model should fly off";
   ASSERT_NE(find_event(r, "rigid"), nullptr);
-  EXPECT_GT(momentum_y_at_takeoff(m, run.trajectory), 0.0);
+  EXPECT_GT(com_vy_after_takeoff(run.trajectory), 0.0);
   EXPECT_EQ(find_event(r, "apex"), nullptr) << "no apex without gravity";
   EXPECT_EQ(r.t_apex, m.solver.t_max) << "the highest point of a flight still rising at t_max is its end";
   for (std::size_t i = 0; i < r.events.size(); ++i) {
@@ -751,9 +751,10 @@ bool check_flight_momentum(const Model& m, const Trajectory& tr, double tol, ::t
   return true;
 }
 
-// To relative 1e-9 of the terms, which needs the integration that accurate: BDF does not
-// conserve the (quadratic) angular momentum, and at the prototype's rtol = 1e-8 it drifts by
-// ~3e-8 through the integrated flight; at tolerance_scale = 1e-3 by ~1e-10.
+// To relative 1e-9 of the terms, which needs the integration that accurate: the integrator
+// does not conserve the (quadratic) angular momentum; through the integrated flight it drifts
+// by ~5e-9 at the prototype's own tolerances (Adams, rtol 2e-10; ~3e-8 with BDF at 1e-8)
+// and by ~1e-11 at tolerance_scale = 1e-3. Linear momentum is kept to round-off either way.
 TEST_P(Prototype, FlightConservesMomentum) {
   const PrototypeRun& tight = prototype_run(GetParam(), 1e-3);
   SCOPED_TRACE(describe());
