@@ -1,6 +1,7 @@
 // One full prototype jump at default tolerances, reusing one workspace (as a sweep thread
 // does). Target: <= 200 us median on one core.
 //   ./build/bench/bench_simulate --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
+#include "core/dynamics.hpp"
 #include "core/load.hpp"
 #include "core/simulate.hpp"
 
@@ -36,3 +37,22 @@ BENCHMARK_CAPTURE(BM_PrototypeJump, with_epj, true)->Unit(benchmark::kMicrosecon
 BENCHMARK_CAPTURE(BM_PrototypeJump, without_epj, false)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_LoadModel)->Unit(benchmark::kMicrosecond);
 BENCHMARK_MAIN();
+
+namespace {
+
+// The constrained dynamics alone (one right-hand-side evaluation) in the initial stance mode.
+void BM_SolveDynamics(benchmark::State& state) {
+  const jumpsim::Model model = prototype(true);
+  jumpsim::Workspace ws(model);
+  const Eigen::VectorXd q = model.initial_q;
+  const Eigen::VectorXd v = Eigen::VectorXd::Constant(ws.n, 0.1);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(jumpsim::solve_dynamics(ws, q, v));
+    benchmark::DoNotOptimize(ws.a.data());
+  }
+  state.counters["rows"] = ws.layout.rows;
+}
+
+}  // namespace
+
+BENCHMARK(BM_SolveDynamics)->Unit(benchmark::kNanosecond);
