@@ -1,2 +1,2 @@
 add_executable(jumpsim main.cpp)
-target_link_libraries(jumpsim PRIVATE jumpsim_core CLI11::CLI11)
+target_link_libraries(jumpsim PRIVATE jumpsim_sweep jumpsim_core CLI11::CLI11)

@@ -1,12 +1,18 @@
 // jumpsim: command line. User errors print one line and exit 2; a physically failed
 // simulation is a result (exit 0) with its status; any other exception is a bug, reported
-// in one line with exit 3.
+// in one line with exit 3. An interrupted sweep (SIGINT, SIGTERM) exits 130.
 #include "core/load.hpp"
 #include "core/outputs.hpp"
 #include "core/simulate.hpp"
+#include "sweep/engine.hpp"
+#include "sweep/interrupt.hpp"
+#include "sweep/merge.hpp"
+#include "sweep/study.hpp"
 
 #include <CLI/CLI.hpp>
 
+#include <charconv>
+#include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <string>
@@ -16,6 +22,12 @@ namespace {
 
 constexpr int kExitUserError = 2;
 constexpr int kExitInternalError = 3;
+constexpr int kExitInterrupted = 130;
+
+// A bad command-line value found after parsing: one line, exit 2.
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
 
 // Every message is one line on stderr: line breaks (from a --set value, say) are escaped.
 std::string one_line(const std::string& message) {
@@ -53,6 +65,66 @@ int run_command(const std::string& model_path, const std::vector<std::string>& s
   return 0;
 }
 
+// "I/N" with 0 <= I < N.
+jumpsim::sweep::Shard parse_shard(const std::string& text) {
+  jumpsim::sweep::Shard s;
+  const auto slash = text.find('/');
+  auto whole = [](std::string_view t, std::uint64_t& v) {
+    const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
+    return !t.empty() && r.ec == std::errc() && r.ptr == t.data() + t.size();
+  };
+  if (slash == std::string::npos || !whole(std::string_view(text).substr(0, slash), s.index) ||
+      !whole(std::string_view(text).substr(slash + 1), s.count) || s.count == 0 || s.index >= s.count)
+    throw UsageError("jumpsim sweep: --shard: expected I/N with 0 <= I < N, got '" + text + "'");
+  return s;
+}
+
+struct SweepArgs {
+  std::string study, out, shard;
+  int threads = 0;
+  bool resume = false, quiet = false;
+};
+
+int sweep_command(const SweepArgs& a, bool threads_given) {
+  namespace sw = jumpsim::sweep;
+  if (threads_given && a.threads < 1) throw UsageError("jumpsim sweep: --threads: must be at least 1, got " + std::to_string(a.threads));
+  const sw::Study study = sw::load_study(a.study);
+  sw::RunOptions opt;
+  if (!a.shard.empty()) opt.shard = parse_shard(a.shard);
+  opt.csv = !a.out.empty() ? a.out : a.shard.empty() ? study.csv : sw::shard_csv_path(study.csv, opt.shard);
+  opt.csv_from_study = a.out.empty();
+  opt.threads = a.threads;
+  opt.resume = a.resume;
+  opt.quiet = a.quiet;
+  const sw::InterruptHandler interrupt;
+  opt.stop = &interrupt.flag();
+  const sw::RunReport r = sw::run_study(study, opt);
+  if (!a.quiet) {
+    char figures[160];
+    std::snprintf(figures, sizeof figures, "%llu points in %.2f s (%.1f points/s on %d threads)",
+                  static_cast<unsigned long long>(r.rows - r.resumed_rows), r.wall_time_s, r.simulations_per_second, r.threads);
+    if (r.already_complete)
+      std::cerr << "jumpsim sweep: " << opt.csv << " is already complete (" << r.rows << " rows); nothing to do\n";
+    else if (r.completed)
+      std::cerr << "jumpsim sweep: completed: " << figures << (r.resumed_rows ? ", after " + std::to_string(r.resumed_rows) + " resumed rows" : "")
+                << "\n";
+    else
+      std::cerr << "jumpsim sweep: interrupted: " << r.rows << " of " << r.points << " rows written (" << figures
+                << "); continue with --resume\n";
+    std::cerr << "jumpsim sweep: statuses: " << r.tally.statuses_text() << "\n";
+    if (const std::string nf = r.tally.no_flip_text(); !nf.empty()) std::cerr << "jumpsim sweep: no_flip: " << nf << "\n";
+  }
+  return r.completed ? 0 : kExitInterrupted;
+}
+
+int merge_command(const std::string& out, const std::vector<std::string>& shards) {
+  const jumpsim::sweep::MergeReport r = jumpsim::sweep::merge_shards(out, shards);
+  std::cerr << "jumpsim merge: " << r.rows << " rows from " << r.shards << " shards -> " << out << "\n"
+            << "jumpsim merge: statuses: " << r.tally.statuses_text() << "\n";
+  if (const std::string nf = r.tally.no_flip_text(); !nf.empty()) std::cerr << "jumpsim merge: no_flip: " << nf << "\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -75,6 +147,21 @@ int main(int argc, char** argv) {
   validate->add_option("model", validate_path, "model file (JSON)")->required();
   validate->add_option("--set", validate_sets, "override a model value: /json/pointer=VALUE");
 
+  SweepArgs sweep_args;
+  auto* sweep = app.add_subcommand("sweep", "run the parameter study STUDY.json into a CSV (rows in index order) and its manifest");
+  sweep->add_option("study", sweep_args.study, "study file (JSON)")->required();
+  auto* threads_option = sweep->add_option("--threads", sweep_args.threads, "threads (default: OMP_NUM_THREADS, else every core)");
+  sweep->add_option("--out", sweep_args.out, "CSV to write (default: the study's output.csv); the manifest is FILE.csv.json");
+  sweep->add_flag("--resume", sweep_args.resume, "continue an interrupted run of the same study in the same CSV");
+  sweep->add_option("--shard", sweep_args.shard, "I/N: compute only the points with index % N == I (into its own CSV)");
+  sweep->add_flag("--quiet", sweep_args.quiet, "print nothing but errors");
+
+  std::string merge_out;
+  std::vector<std::string> merge_inputs;
+  auto* merge = app.add_subcommand("merge", "merge the shard CSVs of one study into the CSV a single run would have written");
+  merge->add_option("out", merge_out, "merged CSV to write")->required();
+  merge->add_option("shards", merge_inputs, "every shard's CSV (its manifest next to it)")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -88,6 +175,8 @@ int main(int argc, char** argv) {
 
   try {
     if (*run) return run_command(model_path, sets, json, trajectory);
+    if (*sweep) return sweep_command(sweep_args, threads_option->count() > 0);
+    if (*merge) return merge_command(merge_out, merge_inputs);
     if (*validate) {
       const jumpsim::Model m = jumpsim::load_model_file(validate_path, parse_overrides(validate_sets, validate_path));
       std::cout << validate_path << ": ok (" << m.bodies.size() << " bodies, " << m.joints.size() << " joints, "
@@ -95,6 +184,9 @@ int main(int argc, char** argv) {
       return 0;
     }
   } catch (const jumpsim::InputError& e) {
+    std::cerr << one_line(e.what()) << "\n";
+    return kExitUserError;
+  } catch (const UsageError& e) {
     std::cerr << one_line(e.what()) << "\n";
     return kExitUserError;
   } catch (const std::exception& e) {

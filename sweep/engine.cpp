@@ -1,0 +1,364 @@
+#include "engine.hpp"
+
+#include "core/load.hpp"
+#include "core/simulate.hpp"
+#include "csv.hpp"
+#include "manifest.hpp"
+#include "progress.hpp"
+#include "study.hpp"
+
+#include <fcntl.h>
+#include <omp.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <condition_variable>
+#include <cstring>
+#include <filesystem>
+#include <iostream>
+#include <mutex>
+#include <optional>
+
+namespace jumpsim::sweep {
+
+namespace fs = std::filesystem;
+
+Result simulate_point(const Model& model) {
+  Workspace ws(model);
+  return simulate(model, ws);
+}
+
+std::string shard_csv_path(const std::string& csv, const Shard& shard) {
+  const fs::path p(csv);
+  const std::string name =
+      p.stem().string() + ".shard-" + std::to_string(shard.index) + "-of-" + std::to_string(shard.count) + p.extension().string();
+  return (p.parent_path() / name).string();
+}
+
+void prepare_output(const std::string& csv, const std::string& study_file) {
+  auto fail = [&](const std::string& what) {
+    if (study_file.empty()) throw InputError(csv, "", what);
+    throw InputError(study_file, "/output/csv", "'" + csv + "': " + what);
+  };
+  const fs::path p(csv);
+  if (p.filename().empty()) fail("names a folder, not a file");
+  const fs::path dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) fail("cannot create the folder " + dir.string() + ": " + ec.message());
+  if (fs::is_directory(p, ec)) fail("is a folder");
+  if (fs::exists(p, ec) ? access(p.c_str(), W_OK) != 0 : access(dir.c_str(), W_OK | X_OK) != 0)
+    fail(std::string("cannot be written: ") + std::strerror(errno));
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// The CSV file: rows are buffered and handed to the OS every flush_rows rows or flush_seconds
+// seconds, whichever comes first, so a killed run loses at most that much.
+class CsvWriter {
+ public:
+  CsvWriter(const std::string& path, bool fresh, std::uint64_t keep_bytes, const std::string& header, std::uint64_t flush_rows,
+            double flush_seconds)
+      : path_(path), flush_rows_(flush_rows), flush_seconds_(flush_seconds), last_flush_(Clock::now()) {
+    fd_ = open(path.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC | (fresh ? O_TRUNC : 0), 0644);
+    if (fd_ < 0) fail("cannot open");
+    if (fresh) {
+      buffer_ = header;
+      flush();
+    } else if (ftruncate(fd_, static_cast<off_t>(keep_bytes)) != 0 || lseek(fd_, 0, SEEK_END) < 0) {
+      fail("cannot cut the torn last line");
+    }
+  }
+  ~CsvWriter() {
+    if (fd_ >= 0) close(fd_);
+  }
+  CsvWriter(const CsvWriter&) = delete;
+  CsvWriter& operator=(const CsvWriter&) = delete;
+
+  void append(std::string_view row) {
+    buffer_ += row;
+    if (++rows_ >= flush_rows_ || seconds_since(last_flush_) >= flush_seconds_) flush();
+  }
+  void flush() {
+    std::size_t done = 0;
+    while (done < buffer_.size()) {
+      const ssize_t n = write(fd_, buffer_.data() + done, buffer_.size() - done);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) fail("cannot write");
+      done += static_cast<std::size_t>(n);
+    }
+    buffer_.clear();
+    rows_ = 0;
+    last_flush_ = Clock::now();
+  }
+  void finish() {
+    flush();
+    const int fd = fd_;
+    fd_ = -1;
+    if (close(fd) != 0) fail("cannot write");
+  }
+
+ private:
+  [[noreturn]] void fail(const char* what) { throw InputError(path_, "", std::string(what) + ": " + std::strerror(errno)); }
+
+  std::string path_;
+  int fd_ = -1;
+  std::string buffer_;
+  std::uint64_t rows_ = 0, flush_rows_;
+  double flush_seconds_;
+  Clock::time_point last_flush_;
+};
+
+struct Row {
+  std::string text;
+  const char* status = "";
+  NoFlip no_flip = NoFlip::absent;
+  bool ready = false;
+};
+
+// Rows finish in any order; they leave in index order. Slot k % capacity holds row k while
+// it waits for the rows before it.
+class ReorderWindow {
+ public:
+  ReorderWindow(std::size_t capacity, std::uint64_t first) : slots_(capacity), next_(first) {}
+
+  // Hands in row k (taking its text) and passes every row that is now next in line to sink,
+  // under the lock. A row more than `capacity` ahead waits for room, unless stopping() says
+  // the run is ending: then it is dropped (the file stays a prefix; --resume recomputes it).
+  template <class Sink, class Stopping>
+  void deliver(std::uint64_t k, Row& row, Sink&& sink, Stopping&& stopping) {
+    std::unique_lock lock(mutex_);
+    while (k >= next_ + slots_.size()) {
+      if (stopping()) return;
+      room_.wait_for(lock, std::chrono::milliseconds(100));
+    }
+    Row& slot = slots_[k % slots_.size()];
+    std::swap(slot.text, row.text);
+    slot.status = row.status;
+    slot.no_flip = row.no_flip;
+    slot.ready = true;
+    const std::uint64_t before = next_;
+    for (Row* r = &slots_[next_ % slots_.size()]; r->ready; r = &slots_[next_ % slots_.size()]) {
+      sink(*r);
+      r->ready = false;
+      ++next_;
+    }
+    if (next_ != before) room_.notify_all();
+  }
+  std::uint64_t next() const {
+    std::lock_guard lock(mutex_);
+    return next_;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::condition_variable room_;
+  std::vector<Row> slots_;
+  std::uint64_t next_;
+};
+
+// One per thread: its own copy of the model document, whose swept values are overwritten in
+// place for every point (the pointers to them are resolved once).
+class PointEvaluator {
+ public:
+  PointEvaluator(const Study& study, const SimulateFn& simulate)
+      : study_(study), simulate_(simulate), document_(study.model_document), values_(study.axes.size()) {
+    for (const auto& p : study.axis_pointers) slots_.push_back(&document_.at(p));
+    no_flip_ = nullptr;
+    for (const OutputField* f : study.outputs)
+      if (f->kind == OutputKind::boolean && std::string_view(f->name) == kNoFlip) no_flip_ = f;
+  }
+
+  void evaluate(std::uint64_t index, Row& row) {
+    study_.points.values(index, values_.data());
+    for (std::size_t a = 0; a < slots_.size(); ++a) {
+      if (study_.axes[a].boolean) *slots_[a] = values_[a] != 0;
+      else *slots_[a] = values_[a];
+    }
+    row.no_flip = no_flip_ ? NoFlip::unknown : NoFlip::absent;
+    std::optional<Model> model;
+    try {
+      model.emplace(load_model(document_, study_.model_file));
+    } catch (const InputError& e) {
+      return failed(index, row, kInvalidModel, e.what());
+    } catch (const std::exception& e) {
+      return failed(index, row, kInternalError, std::string("loading the model: ") + e.what());
+    }
+    try {
+      const Result r = simulate_(*model);
+      row.status = status_name(r.status);
+      if (no_flip_) row.no_flip = no_flip_of(no_flip_->get(r));
+      format_row(row.text, index, study_, values_.data(), &r, row.status, r.message);
+    } catch (const std::exception& e) {
+      failed(index, row, kInternalError, e.what());
+    }
+  }
+
+ private:
+  void failed(std::uint64_t index, Row& row, const char* status, const std::string& message) {
+    row.status = status;
+    format_row(row.text, index, study_, values_.data(), nullptr, status, message);
+  }
+
+  const Study& study_;
+  const SimulateFn& simulate_;
+  nlohmann::json document_;
+  std::vector<nlohmann::json*> slots_;
+  std::vector<double> values_;
+  const OutputField* no_flip_;
+};
+
+// Checks an existing manifest and CSV for --resume; fills in where to carry on.
+struct ResumePoint {
+  bool fresh = true;            // no usable CSV: write it from the header
+  std::uint64_t rows = 0, keep_bytes = 0;
+  Tally tally;
+  bool complete_manifest = false;
+};
+
+ResumePoint find_resume_point(const Study& study, const RunOptions& opt, const std::string& header, std::uint64_t points) {
+  ResumePoint rp;
+  const std::string mpath = manifest_path(opt.csv);
+  std::error_code ec;
+  const bool have_manifest = fs::exists(mpath, ec), have_csv = fs::exists(opt.csv, ec);
+  if (!have_manifest) {
+    if (have_csv)
+      throw InputError(mpath, "", "missing, so nothing says that " + opt.csv + " belongs to this study; run without --resume to start over");
+    return rp;  // nothing to resume: a fresh start
+  }
+  const ManifestInfo info = read_manifest(mpath);
+  if (info.hash != study.hash)
+    throw InputError(mpath, "/hash", opt.csv + " holds another study's results (hash " + info.hash + ", this study " + study.hash +
+                                          "); run without --resume to start over");
+  if (!(info.shard == opt.shard))
+    throw InputError(mpath, "/shard", "written by shard " + std::to_string(info.shard.index) + "/" + std::to_string(info.shard.count) +
+                                           ", not by " + std::to_string(opt.shard.index) + "/" + std::to_string(opt.shard.count));
+  const nlohmann::json commit = info.raw.value(nlohmann::json::json_pointer("/jumpsim/commit"), nlohmann::json());
+  if (commit != JUMPSIM_GIT_COMMIT)
+    std::cerr << "jumpsim sweep: warning: " << opt.csv << " was started by jumpsim " << commit.dump() << ", this is "
+              << JUMPSIM_GIT_COMMIT << "; rows from the two may differ\n";
+  if (!have_csv) return rp;
+  const ExistingCsv e = scan_csv(opt.csv, header, opt.shard, points);
+  if (!e.header) return rp;
+  rp.fresh = false;
+  rp.rows = e.rows;
+  rp.keep_bytes = e.complete_bytes;
+  rp.tally = e.tally;
+  rp.complete_manifest = info.completed && e.rows == points && !e.torn;
+  return rp;
+}
+
+}  // namespace
+
+RunReport run_study(const Study& study, const RunOptions& opt) {
+  const auto t0 = Clock::now();
+  if (opt.shard.count == 0 || opt.shard.index >= opt.shard.count) throw std::invalid_argument("run_study: bad shard");
+  const std::uint64_t points = opt.shard.size(study.points.size());
+  const std::string header = header_line(study);
+  const std::string mpath = manifest_path(opt.csv);
+  prepare_output(opt.csv, opt.csv_from_study ? study.file : "");
+
+  RunReport report;
+  report.points = points;
+  report.threads = opt.threads > 0 ? opt.threads : omp_get_max_threads();
+  ResumePoint rp;
+  if (opt.resume) rp = find_resume_point(study, opt, header, points);
+  if (rp.complete_manifest) {
+    report.completed = report.already_complete = true;
+    report.rows = report.resumed_rows = rp.rows;
+    report.tally = rp.tally;
+    return report;
+  }
+
+  if (!opt.quiet) {  // after every check: a refused run prints only its error
+    std::cerr << "jumpsim sweep: " << study.file << ": " << study.points.size() << " points";
+    if (opt.shard.count > 1) std::cerr << ", shard " << opt.shard.index << "/" << opt.shard.count << ": " << points;
+    if (rp.rows) std::cerr << ", resuming after " << rp.rows << " rows";
+    std::cerr << ", " << report.threads << " threads -> " << opt.csv << std::endl;
+  }
+
+  Manifest man;
+  man.study = &study;
+  man.hash = study.hash;
+  man.study_file = study.file;
+  man.model_file = study.model_path;
+  man.csv = opt.csv;
+  man.shard = opt.shard;
+  man.points = points;
+  man.points_total = study.points.size();
+  man.rows = man.resumed_rows = rp.rows;
+  man.threads = report.threads;
+  man.start_time = utc_now();
+  man.tally = rp.tally;
+  // The CSV first (emptied to its header, or cut after its last complete row), then the
+  // manifest, both before the first row: a crash in between leaves a CSV that --resume
+  // refuses (an old manifest's hash, or none) rather than old rows under a new manifest.
+  CsvWriter writer(opt.csv, rp.fresh, rp.keep_bytes, header, opt.flush_rows, opt.flush_seconds);
+  write_manifest(mpath, man);
+  Tally tally = rp.tally;
+  Progress progress(points, rp.rows, !opt.quiet);
+  ReorderWindow window(static_cast<std::size_t>(opt.window_per_thread) * static_cast<std::size_t>(report.threads), rp.rows);
+  std::atomic<bool> io_failed{false};
+  std::optional<InputError> io_error;  // set once, under the window's lock
+  auto stopping = [&] { return io_failed.load(std::memory_order_relaxed) || (opt.stop && opt.stop->load(std::memory_order_relaxed)); };
+  auto sink = [&](const Row& row) {
+    if (io_failed.load(std::memory_order_relaxed)) return;
+    try {
+      writer.append(row.text);
+    } catch (const InputError& e) {
+      io_error.emplace(e);
+      io_failed = true;
+      return;
+    }
+    tally.add(row.status, row.no_flip);
+    progress.update(tally.rows());
+  };
+
+  const auto first = static_cast<std::int64_t>(rp.rows), last = static_cast<std::int64_t>(points);
+#pragma omp parallel num_threads(report.threads)
+  {
+    PointEvaluator evaluator(study, opt.simulate);
+    Row row;
+#pragma omp for schedule(dynamic)
+    for (std::int64_t k = first; k < last; ++k) {
+      if (stopping()) continue;  // OpenMP cannot break out of a worksharing loop; the rest runs empty
+      evaluator.evaluate(opt.shard.global(static_cast<std::uint64_t>(k)), row);
+      window.deliver(static_cast<std::uint64_t>(k), row, sink, stopping);
+    }
+  }
+
+  if (!io_failed) {
+    try {
+      writer.finish();
+    } catch (const InputError& e) {
+      io_error.emplace(e);
+      io_failed = true;
+    }
+  }
+  progress.finish(tally.rows());
+  report.rows = tally.rows();
+  report.resumed_rows = rp.rows;
+  report.completed = !io_failed && report.rows == points;
+  report.wall_time_s = seconds_since(t0);
+  report.simulations_per_second =
+      report.wall_time_s > 0 ? static_cast<double>(report.rows - rp.rows) / report.wall_time_s : 0.0;
+  report.tally = tally;
+
+  man.rows = report.rows;
+  man.end_time = utc_now();
+  man.wall_time_s = report.wall_time_s;
+  man.simulations_per_second = report.simulations_per_second;
+  man.tally = tally;
+  man.completed = report.completed;
+  man.interrupted = !report.completed && opt.stop && opt.stop->load();
+  write_manifest(mpath, man);
+  if (io_error) throw *io_error;
+  return report;
+}
+
+}  // namespace jumpsim::sweep
