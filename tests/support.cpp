@@ -30,6 +30,27 @@ std::string write_temp(const std::string& text, const std::string& suffix) {
   return buf.data();
 }
 
+nlohmann::json with(nlohmann::json doc, const std::string& pointer, const nlohmann::json& value) {
+  doc[nlohmann::json::json_pointer(pointer)] = value;
+  return doc;
+}
+
+nlohmann::json without(nlohmann::json doc, const std::string& pointer) {
+  const nlohmann::json::json_pointer p(pointer);
+  if (doc.at(p.parent_pointer()).erase(p.back()) != 1) throw std::runtime_error(pointer + " is not in the document");
+  return doc;
+}
+
+std::string prototype_text_with_literal(const std::string& pointer, const std::string& literal) {
+  const std::string marker = "@@literal@@";
+  std::string text = with(prototype_document(), pointer, marker).dump(2);
+  const auto at = text.find("\"" + marker + "\"");
+  if (at == std::string::npos) throw std::runtime_error("marker not found for " + pointer);
+  return text.replace(at, marker.size() + 2, literal);
+}
+
+TempFile::~TempFile() { std::remove(path.c_str()); }
+
 namespace {
 std::string slurp(const std::string& path) {
   std::ifstream in(path);

@@ -19,6 +19,24 @@ Model model_from(const nlohmann::json& document, const std::string& name = "test
 // Writes text to a fresh temporary file and returns its path.
 std::string write_temp(const std::string& text, const std::string& suffix = ".json");
 
+// The document with the value at `pointer` set (created if its parent exists) or removed
+// (it must exist).
+nlohmann::json with(nlohmann::json doc, const std::string& pointer, const nlohmann::json& value);
+nlohmann::json without(nlohmann::json doc, const std::string& pointer);
+
+// The prototype as text, with the value at `pointer` replaced by a raw literal (JSON that
+// nlohmann cannot produce, like 1e999 or NaN).
+std::string prototype_text_with_literal(const std::string& pointer, const std::string& literal);
+
+// A temporary file removed at the end of the test.
+struct TempFile {
+  explicit TempFile(const std::string& text, const std::string& suffix = ".json") : path(write_temp(text, suffix)) {}
+  ~TempFile();
+  TempFile(const TempFile&) = delete;
+  TempFile& operator=(const TempFile&) = delete;
+  std::string path;
+};
+
 struct CliResult {
   int exit_code = -1;
   std::string out, err;

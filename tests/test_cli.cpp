@@ -19,6 +19,10 @@
 namespace jumpsim {
 namespace {
 
+using test::TempFile;
+using test::prototype_text_with_literal;
+using test::with;
+using test::without;
 using nlohmann::json;
 using test::CliResult;
 using test::prototype_document;
@@ -31,32 +35,12 @@ const std::string& prototype_path() {
   return path;
 }
 
-json with(json doc, const std::string& pointer, const json& value) {
-  doc[json::json_pointer(pointer)] = value;
-  return doc;
-}
-
-json without(json doc, const std::string& pointer) {
-  const json::json_pointer p(pointer);
-  EXPECT_EQ(doc.at(p.parent_pointer()).erase(p.back()), 1u) << pointer << " is not in the document";
-  return doc;
-}
-
 int joint_named(const json& doc, const std::string& name) {
   for (std::size_t i = 0; i < doc.at("joints").size(); ++i)
     if (doc["joints"][i].at("name") == name) return static_cast<int>(i);
   ADD_FAILURE() << "the prototype has no joint '" << name << "'";
   return 0;
 }
-
-// A temporary file removed at the end of the test.
-struct TempFile {
-  explicit TempFile(const std::string& text, const std::string& suffix = ".json") : path(test::write_temp(text, suffix)) {}
-  ~TempFile() { std::remove(path.c_str()); }
-  TempFile(const TempFile&) = delete;
-  TempFile& operator=(const TempFile&) = delete;
-  std::string path;
-};
 
 std::string slurp(const std::string& path) {
   std::ifstream in(path);
@@ -170,15 +154,6 @@ TEST_P(BadModelCli, RunNamesFilePointerAndReason) {
 
 INSTANTIATE_TEST_SUITE_P(Cli, BadModelCli, ::testing::ValuesIn(kBadModels),
                          [](const ::testing::TestParamInfo<BadModel>& i) { return std::string(i.param.label); });
-
-// The prototype text with one value replaced by a raw literal nlohmann cannot write.
-std::string prototype_text_with_literal(const std::string& pointer, const std::string& literal) {
-  const std::string marker = "@@literal@@";
-  std::string text = with(prototype_document(), pointer, marker).dump(2);
-  const auto at = text.find("\"" + marker + "\"");
-  EXPECT_NE(at, std::string::npos);
-  return text.replace(at, marker.size() + 2, literal);
-}
 
 TEST(Cli, OverflowingLiteralInTheFile) {
   const TempFile f(prototype_text_with_literal("/epj/stiffness", "1e999"));

@@ -14,6 +14,10 @@
 namespace jumpsim {
 namespace {
 
+using test::TempFile;
+using test::prototype_text_with_literal;
+using test::with;
+using test::without;
 using nlohmann::json;
 using test::model_from;
 using test::prototype_document;
@@ -21,23 +25,6 @@ using test::prototype_document;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 const std::string kFile = "model_under_test.json";
-
-json::json_pointer ptr(const std::string& p) { return json::json_pointer(p); }
-
-json with(json doc, const std::string& pointer, const json& value) {
-  doc[ptr(pointer)] = value;
-  return doc;
-}
-
-json without(json doc, const std::string& pointer) {
-  const json::json_pointer p = ptr(pointer);
-  json& parent = doc.at(p.parent_pointer());
-  if (parent.is_array())
-    parent.erase(std::stoul(p.back()));
-  else
-    EXPECT_EQ(parent.erase(p.back()), 1u) << pointer << " is not in the document";
-  return doc;
-}
 
 int joint_named(const json& doc, const std::string& name) {
   for (std::size_t i = 0; i < doc.at("joints").size(); ++i)
@@ -73,23 +60,6 @@ template <class F>
 
 ::testing::AssertionResult rejects(const json& doc, const std::string& pointer, const std::string& words) {
   return throws_input_error([&] { model_from(doc, kFile); }, kFile, pointer, words);
-}
-
-// A temporary file removed at the end of the test.
-struct TempFile {
-  explicit TempFile(const std::string& text, const std::string& suffix = ".json") : path(test::write_temp(text, suffix)) {}
-  ~TempFile() { std::remove(path.c_str()); }
-  std::string path;
-};
-
-// The prototype as text, with the value at `pointer` replaced by a raw literal (JSON that
-// nlohmann cannot produce, like 1e999 or NaN).
-std::string prototype_text_with_literal(const std::string& pointer, const std::string& literal) {
-  const std::string marker = "@@literal@@";
-  std::string text = with(prototype_document(), pointer, marker).dump(2);
-  const auto at = text.find("\"" + marker + "\"");
-  EXPECT_NE(at, std::string::npos);
-  return text.replace(at, marker.size() + 2, literal);
 }
 
 // --- The reference model loads. ---------------------------------------------------------

@@ -16,6 +16,10 @@ namespace jumpsim::sweep {
 namespace {
 
 namespace fs = std::filesystem;
+using test::TempFile;
+using test::prototype_text_with_literal;
+using test::with;
+using test::without;
 using nlohmann::json;
 using test::CliResult;
 using test::run_cli;
@@ -61,16 +65,6 @@ json random_study(const TempDir& dir) {
                 {"axes", json::array({{{"name", "k"}, {"param", "/epj/stiffness"}, {"uniform", {1000, 2000}}}})},
                 {"outputs", {"omega_final"}}};
   return s;
-}
-
-json with(json doc, const std::string& pointer, const json& value) {
-  doc[json::json_pointer(pointer)] = value;
-  return doc;
-}
-json without(json doc, const std::string& pointer) {
-  const json::json_pointer p(pointer);
-  doc.at(p.parent_pointer()).erase(p.back());
-  return doc;
 }
 
 std::string describe(const CliResult& r) { return "exit " + std::to_string(r.exit_code) + ", stderr [" + r.err + "]"; }
