@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -50,6 +51,25 @@ std::string prototype_text_with_literal(const std::string& pointer, const std::s
 }
 
 TempFile::~TempFile() { std::remove(path.c_str()); }
+
+TempDir::TempDir() {
+  std::string pattern = (std::filesystem::temp_directory_path() / "jumpsim_test_XXXXXX").string();
+  if (!mkdtemp(pattern.data())) throw std::runtime_error("mkdtemp failed");
+  path = pattern;
+}
+
+TempDir::~TempDir() {
+  std::error_code ec;
+  std::filesystem::remove_all(path, ec);
+}
+
+std::string TempDir::file(const std::string& name) const { return (std::filesystem::path(path) / name).string(); }
+
+std::string TempDir::write(const std::string& name, const std::string& text) const {
+  std::filesystem::create_directories(std::filesystem::path(file(name)).parent_path());
+  std::ofstream(file(name)) << text;
+  return file(name);
+}
 
 namespace {
 std::string slurp(const std::string& path) {

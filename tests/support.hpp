@@ -37,6 +37,18 @@ struct TempFile {
   std::string path;
 };
 
+// A fresh temporary folder, removed with everything in it at the end of the test.
+struct TempDir {
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  std::string file(const std::string& name) const;
+  // Writes text to name (creating its folders) and returns its path.
+  std::string write(const std::string& name, const std::string& text) const;
+  std::string path;
+};
+
 struct CliResult {
   int exit_code = -1;
   std::string out, err;

@@ -26,6 +26,7 @@ namespace jumpsim {
 namespace {
 
 namespace fs = std::filesystem;
+using test::TempDir;
 using nlohmann::json;
 
 #if defined(JUMPSIM_SANITIZED) || defined(__SANITIZE_ADDRESS__)
@@ -33,27 +34,6 @@ constexpr bool kSanitized = true;  // everything is several times slower and use
 #else
 constexpr bool kSanitized = false;
 #endif
-
-struct TempDir {
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "jumpsim_sweep_XXXXXX").string();
-    if (!mkdtemp(pattern.data())) throw std::runtime_error("mkdtemp failed");
-    path = pattern;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  std::string file(const std::string& name) const { return (fs::path(path) / name).string(); }
-  std::string write(const std::string& name, const std::string& text) const {
-    fs::create_directories(fs::path(file(name)).parent_path());
-    std::ofstream(file(name)) << text;
-    return file(name);
-  }
-  std::string path;
-};
 
 std::string slurp(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

@@ -16,6 +16,7 @@ namespace jumpsim::sweep {
 namespace {
 
 namespace fs = std::filesystem;
+using test::TempDir;
 using test::TempFile;
 using test::prototype_text_with_literal;
 using test::with;
@@ -23,24 +24,6 @@ using test::without;
 using nlohmann::json;
 using test::CliResult;
 using test::run_cli;
-
-struct TempDir {
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "jumpsim_study_XXXXXX").string();
-    if (!mkdtemp(pattern.data())) throw std::runtime_error("mkdtemp failed");
-    path = pattern;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::string file(const std::string& name) const { return (fs::path(path) / name).string(); }
-  std::string write(const std::string& name, const std::string& text) const {
-    std::ofstream(file(name)) << text;
-    return file(name);
-  }
-  std::string path;
-};
 
 const std::string& prototype_path() {
   static const std::string p = test::source_path("configs/prototype.json");
