@@ -9,6 +9,9 @@ foreach(src ${JUMPSIM_TEST_SOURCES})
   if(TARGET jumpsim_sweep)
     target_link_libraries(${name} PRIVATE jumpsim_sweep)
   endif()
+  if(TARGET jumpsim_optim)
+    target_link_libraries(${name} PRIVATE jumpsim_optim)
+  endif()
   target_compile_definitions(${name} PRIVATE
     JUMPSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" JUMPSIM_TEST_MODELS="${CMAKE_CURRENT_SOURCE_DIR}/models"
     JUMPSIM_CLI="$<TARGET_FILE:jumpsim>")
@@ -17,3 +20,16 @@ foreach(src ${JUMPSIM_TEST_SOURCES})
   endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endforeach()
+
+# Smoke test of the plotting scripts (scripts/plot_*.py), only where Debian's /usr/bin/python3
+# can import matplotlib (python3-matplotlib).
+if(EXISTS /usr/bin/python3)
+  execute_process(COMMAND /usr/bin/python3 -c "import matplotlib, numpy"
+                  RESULT_VARIABLE JUMPSIM_PY_MATPLOTLIB OUTPUT_QUIET ERROR_QUIET)
+  if(JUMPSIM_PY_MATPLOTLIB EQUAL 0)
+    add_test(NAME plots COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_plots.py)
+    set_tests_properties(plots PROPERTIES TIMEOUT 300 ENVIRONMENT MPLBACKEND=Agg)
+  else()
+    message(STATUS "plots test skipped: /usr/bin/python3 cannot import matplotlib (install python3-matplotlib)")
+  endif()
+endif()

@@ -1,0 +1,256 @@
+#!/usr/bin/python3
+"""Smoke test of scripts/plot_sweep.py and scripts/plot_trajectory.py (ctest: plots).
+
+Run with Debian's /usr/bin/python3 (python3-matplotlib). Writes tiny synthetic sweep CSVs
+(with and without a manifest, with failed rows and nan values), a 2D grid, a trajectory
+CSV with event rows and its model into a temporary folder, runs both scripts on them and
+checks that the PNGs exist and are not blank, that --help works, and that bad input exits 2
+with one line on stderr.
+"""
+
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SCRIPTS = os.path.join(os.path.dirname(HERE), "scripts")
+PLOT_SWEEP = os.path.join(SCRIPTS, "plot_sweep.py")
+PLOT_TRAJ = os.path.join(SCRIPTS, "plot_trajectory.py")
+
+
+def run(script, *args):
+    env = dict(os.environ, MPLBACKEND="Agg")
+    return subprocess.run([sys.executable, script, *args], capture_output=True, text=True, env=env, timeout=120)
+
+
+def write(path, text):
+    with open(path, "w", encoding="utf-8") as f:
+        f.write(text)
+    return path
+
+
+def num(x):
+    return "nan" if isinstance(x, float) and math.isnan(x) else repr(float(x))
+
+
+def sweep_1d(folder, manifest=True):
+    """epj (true/false) x stiffness, as configs/sweep_stiffness.json, two failed rows."""
+    rows = ["index,epj,stiffness,omega_final,jump_height,jump_distance,landing_pitch,status,message"]
+    i = 0
+    for epj in (True, False):
+        for k in range(11):
+            stiff = 500 + 250 * k
+            w = (stiff - 1500) / 500 if epj else -3.4
+            h, d, p = 0.49 - 0.001 * epj, 1.46 + 0.02 * epj * k / 10, 0.3 * w
+            status, msg = "ok", ""
+            if epj and k == 9:
+                status, msg, w, h, d, p = "no_relock", '"the EPJ did not shut, phi = 1.2"', math.nan, math.nan, math.nan, math.nan
+            if epj and k == 10:
+                status, msg = "timeout", "no landing before t_max = 2 s"
+                p = math.nan
+            rows.append(f"{i},{'true' if epj else 'false'},{stiff},{num(w)},{num(h)},{num(d)},{num(p)},{status},{msg}")
+            i += 1
+    path = write(os.path.join(folder, "k.csv" if manifest else "k_bare.csv"), "\n".join(rows) + "\n")
+    if manifest:
+        man = {"study": {"format": "jumpsim-sweep-csv-1", "mode": "grid",
+                         "model": {"epj": {"enabled": True, "stiffness": 1566}},
+                         "axes": [{"name": "epj", "param": "/epj/enabled", "values": [True, False]},
+                                  {"name": "stiffness", "param": "/epj/stiffness", "linspace": [500, 3000, 11]}],
+                         "outputs": ["omega_final", "jump_height", "jump_distance", "landing_pitch"],
+                         "points": 22},
+               "completed": True}
+        write(path + ".json", json.dumps(man))
+    return path
+
+
+def sweep_2d(folder):
+    """joint_x x joint_y x stiffness (2 values), one invalid_model corner."""
+    rows = ["index,joint_x,joint_y,stiffness,omega_final,no_flip,status,message"]
+    i = 0
+    xs = [0.02 + 0.005 * a for a in range(9)]
+    ys = [-0.002 + 0.002 * b for b in range(7)]
+    for x in xs:
+        for y in ys:
+            for k in (1000, 1566):
+                w = 300 * (x - 0.03) - 500 * (y - 0.004) + (k - 1566) / 1000
+                status = "ok"
+                if y > 0.009 and x > 0.055:
+                    status, w = "invalid_model", math.nan
+                nf = "nan" if math.isnan(w) else ("true" if abs(w) < 1 else "false")
+                rows.append(f"{i},{x!r},{y!r},{k},{num(w)},{nf},{status},")
+                i += 1
+    path = write(os.path.join(folder, "xy.csv"), "\n".join(rows) + "\n")
+    man = {"study": {"mode": "grid", "model": {"epj": {"joint_x": 0.03, "joint_y": 0.004, "stiffness": 1566}},
+                     "axes": [{"name": "joint_x", "param": "/epj/joint_x"}, {"name": "joint_y", "param": "/epj/joint_y"},
+                              {"name": "stiffness", "param": "/epj/stiffness"}],
+                     "outputs": ["omega_final", "no_flip"]}}
+    write(path + ".json", json.dumps(man))
+    return path
+
+
+def trajectory(folder, name, epj=True):
+    """Two bodies: a box `body` (CoM at its centre) and a link `leg` hinged at its rear end."""
+    model = {"bodies": [
+        {"name": "body", "mass": 0.12, "inertia": 1e-4, "com": [0.05, 0.015],
+         "points": {"nose": [0.1, 0.0], "hinge": [0.0, 0.0]},
+         "outline": [[0, 0], [0.1, 0], [0.1, 0.03], [0, 0.03]]},
+        {"name": "leg", "mass": 0.03, "inertia": 1e-6, "com": [0.02, 0.0],
+         "points": {"hinge": [0.0, 0.0], "foot": [0.04, 0.0]},
+         "outline": [[0.0, 0.0], [0.04, 0.0]]}],
+        "outputs": {"body": "body", "leg": "leg"}}
+    mpath = write(os.path.join(folder, "model.json"), json.dumps(model))
+    head = ["t", "phase"]
+    for b in ("body", "leg"):
+        head += [f"{b}.{c}" for c in ("x", "y", "theta", "vx", "vy", "omega")]
+    head += ["com_x", "com_y", "com_vx", "com_vy", "phi", "ground_fx", "ground_fy", "spring_force", "energy",
+             "angular_momentum", "body.nose.x", "body.nose.y", "body.hinge.x", "body.hinge.y",
+             "leg.hinge.x", "leg.hinge.y", "leg.foot.x", "leg.foot.y"]
+    lines = [",".join(head)]
+    times = [0.0, 0.0] + [0.002 * j for j in range(1, 11)] + [0.02] + [0.02 + 0.01 * j for j in range(1, 41)]
+    prev = None
+    for t in times:
+        stance = t < 0.02 or (t == 0.02 and prev != 0.02)
+        prev = t
+        vx, vy = 3.0, 3.0
+        if stance:
+            s = t / 0.02
+            bx, by, th = 0.05 * s, 0.04 + 0.05 * s, -0.2 * s
+            w = -10 * s if epj else -3 * s
+        else:
+            tf = t - 0.02
+            bx, by, th = 0.05 + vx * tf, 0.09 + vy * tf - 4.9 * tf * tf, -0.2 + (-0.4 if epj else -3.4) * tf
+            w = -0.4 if epj else -3.4
+        if by < 0.02:
+            by = 0.02
+        c, sn = math.cos(th), math.sin(th)
+
+        def world(px, py, cx=0.05, cy=0.015):
+            rx, ry = px - cx, py - cy
+            return bx + c * rx - sn * ry, by + sn * rx + c * ry
+
+        hx, hy = world(0.0, 0.0)
+        lth = th - 1.0 if stance else th
+        lx, ly = hx + 0.02 * math.cos(lth), hy + 0.02 * math.sin(lth)
+        fx, fy = hx + 0.04 * math.cos(lth), hy + 0.04 * math.sin(lth)
+        nx, ny = world(0.1, 0.0)
+        phase = "stance" if stance else ("flight" if t < 0.05 else "rigid_flight")
+        vals = [t, phase, bx, by, th, vx, vy, w, lx, ly, lth, vx, vy, w + (25 if stance else 0),
+                bx, by, vx, vy, 1.0 if epj else math.nan, 0.5 if stance else 0, 1.5 if stance else 0, 3.0, 0.7, 1e-4,
+                nx, ny, hx, hy, hx, hy, fx, fy]
+        lines.append(",".join(v if isinstance(v, str) else num(v) for v in vals))
+    path = write(os.path.join(folder, name), "\n".join(lines) + "\n")
+    return path, mpath
+
+
+class Plots(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory(prefix="jumpsim-plots-")
+        cls.dir = cls.tmp.name
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def assert_png(self, path):
+        self.assertTrue(os.path.isfile(path), f"{path} was not written")
+        self.assertGreater(os.path.getsize(path), 8000, f"{path} is too small to hold a plot")
+        with open(path, "rb") as f:
+            self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.image as mpimg
+        img = mpimg.imread(path)
+        self.assertGreater(float(img[..., :3].std()), 0.02, f"{path} looks blank")
+
+    def assert_ok(self, r):
+        self.assertEqual(r.returncode, 0, f"exit {r.returncode}: {r.stderr}")
+
+    def assert_user_error(self, r, needle):
+        self.assertEqual(r.returncode, 2, f"exit {r.returncode}, stderr: {r.stderr}")
+        lines = r.stderr.strip().splitlines()
+        self.assertEqual(len(lines), 1, f"expected one line on stderr: {r.stderr!r}")
+        self.assertIn(needle, lines[0])
+
+    def test_help(self):
+        for script in (PLOT_SWEEP, PLOT_TRAJ):
+            r = run(script, "--help")
+            self.assert_ok(r)
+            self.assertIn("/usr/bin/python3", r.stdout)
+            self.assertIn("--out", r.stdout)
+
+    def test_sweep_lines_with_manifest(self):
+        csv = sweep_1d(self.dir)
+        out = os.path.join(self.dir, "k.png")
+        r = run(PLOT_SWEEP, csv, "--out", out, "--roots", "--vline", "1566:paper")
+        self.assert_ok(r)
+        self.assert_png(out)
+        self.assertIn("root omega_final [with EPJ]: stiffness = 1500", r.stdout)
+
+    def test_sweep_lines_without_manifest(self):
+        csv = sweep_1d(self.dir, manifest=False)
+        out = os.path.join(self.dir, "k_bare.png")
+        r = run(PLOT_SWEEP, csv, "--out", out, "--y", "omega_final", "landing_pitch", "--group", "epj")
+        self.assert_ok(r)
+        self.assert_png(out)
+
+    def test_sweep_heatmap_and_slice(self):
+        csv = sweep_2d(self.dir)
+        out = os.path.join(self.dir, "heat.png")
+        r = run(PLOT_SWEEP, csv, "--heatmap", "joint_x", "joint_y", "--y", "omega_final", "--where",
+                "stiffness=1566", "--out", out)
+        self.assert_ok(r)
+        self.assert_png(out)
+        out2 = os.path.join(self.dir, "xy_lines.png")
+        r = run(PLOT_SWEEP, csv, "--x", "joint_y", "--y", "omega_final", "no_flip", "--out", out2)
+        self.assert_ok(r)
+        self.assert_png(out2)
+        out3 = os.path.join(self.dir, "xy_hist.png")
+        r = run(PLOT_SWEEP, csv, "--hist", "--y", "omega_final", "--group", "stiffness", "--out", out3)
+        self.assert_ok(r)
+        self.assert_png(out3)
+
+    def test_sweep_bad_input(self):
+        csv = sweep_1d(self.dir)
+        self.assert_user_error(run(PLOT_SWEEP, os.path.join(self.dir, "nope.csv")), "no such file")
+        self.assert_user_error(run(PLOT_SWEEP, csv, "--y", "bogus"), "no output 'bogus'")
+        self.assert_user_error(run(PLOT_SWEEP, csv, "--x", "bogus"), "no axis 'bogus'")
+        self.assert_user_error(run(PLOT_SWEEP, csv, "--where", "bogus=1"), "no column 'bogus'")
+        self.assert_user_error(run(PLOT_SWEEP, csv, "--heatmap", "epj"), "")
+        traj, _ = trajectory(self.dir, "not_a_sweep.csv")
+        self.assert_user_error(run(PLOT_SWEEP, traj), "no column 'status'")
+        empty = write(os.path.join(self.dir, "empty.csv"), "")
+        self.assert_user_error(run(PLOT_SWEEP, empty), "empty")
+
+    def test_trajectory_pair(self):
+        t1, model = trajectory(self.dir, "with.csv", epj=True)
+        t0, _ = trajectory(self.dir, "without.csv", epj=False)
+        out = os.path.join(self.dir, "traj.png")
+        r = run(PLOT_TRAJ, t1, t0, "--model", model, "--label", "with EPJ", "--label", "without EPJ", "--out", out)
+        self.assert_ok(r)
+        self.assert_png(out)
+        events = write(os.path.join(self.dir, "run.json"), json.dumps(
+            {"status": "ok", "events": [{"name": "start", "t": 0}, {"name": "takeoff", "t": 0.02}]}))
+        for kind in ("sequence", "stance", "omega"):
+            out = os.path.join(self.dir, f"traj_{kind}.png")
+            r = run(PLOT_TRAJ, t1, "--kind", kind, "--events", events, "--out", out)
+            self.assert_ok(r)
+            self.assert_png(out)
+
+    def test_trajectory_bad_input(self):
+        t1, model = trajectory(self.dir, "with.csv")
+        csv = sweep_1d(self.dir)
+        self.assert_user_error(run(PLOT_TRAJ, os.path.join(self.dir, "nope.csv")), "no such file")
+        self.assert_user_error(run(PLOT_TRAJ, t1, "--model", os.path.join(self.dir, "nope.json")), "no such file")
+        self.assert_user_error(run(PLOT_TRAJ, csv), "no column 't'")
+        self.assert_user_error(run(PLOT_TRAJ, t1, "--kind", "omega", "--bodies", "wing"), "no body 'wing'")
+        other = write(os.path.join(self.dir, "other.json"), json.dumps({"bodies": [{"name": "x", "com": [0, 0]}]}))
+        self.assert_user_error(run(PLOT_TRAJ, t1, "--model", other), "no body")
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
