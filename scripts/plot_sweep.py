@@ -562,7 +562,11 @@ def plot_lines(sw, args):
                         color=c, label=label if not use_cbar else None)
             else:
                 marker = "o" if len(idx) <= 60 else None
-                ax.plot(xs, yline, color=c, marker=marker, markersize=3.5, label=label if not use_cbar else None)
+                # the first group on top, the others wider beneath: coinciding lines stay visible
+                under = gi > 0 and len(groups) <= 10
+                ax.plot(xs, yline, color=c, marker=marker, markersize=5 if under else 3.5,
+                        linewidth=2.8 if under else 1.5, alpha=0.75 if under else 1.0,
+                        zorder=3 if under else 3.5, label=label if not use_cbar else None)
             bad = [i for i in range(len(idx)) if not okm[i]]
             if bad:
                 pending.append(([xs[i] for i in bad], [ys[i] for i in bad],
