@@ -1,2 +1,6 @@
 add_executable(jumpsim main.cpp)
 target_link_libraries(jumpsim PRIVATE jumpsim_sweep jumpsim_core CLI11::CLI11)
+if(TARGET jumpsim_optim)
+  target_link_libraries(jumpsim PRIVATE jumpsim_optim)
+  target_compile_definitions(jumpsim PRIVATE JUMPSIM_HAVE_OPTIM)
+endif()

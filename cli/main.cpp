@@ -4,6 +4,9 @@
 #include "core/load.hpp"
 #include "core/outputs.hpp"
 #include "core/simulate.hpp"
+#include "optim/drivers.hpp"
+#include "optim/nlopt_checked.hpp"
+#include "optim/study.hpp"
 #include "sweep/engine.hpp"
 #include "sweep/interrupt.hpp"
 #include "sweep/merge.hpp"
@@ -12,6 +15,7 @@
 #include <CLI/CLI.hpp>
 
 #include <charconv>
+#include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -117,6 +121,40 @@ int sweep_command(const SweepArgs& a, bool threads_given) {
   return r.completed ? 0 : kExitInterrupted;
 }
 
+struct OptimizeArgs {
+  std::string study, out;
+  int threads = 0;
+};
+
+// The result JSON goes to stdout, or to --out; a one-line summary to stderr.
+int optimize_command(const OptimizeArgs& a, bool threads_given) {
+  namespace op = jumpsim::optim;
+  if (threads_given && a.threads < 1) throw UsageError("jumpsim optimize: --threads: must be at least 1, got " + std::to_string(a.threads));
+  const op::OptimizeStudy study = op::load_optimize_study(a.study);
+  if (!a.out.empty()) jumpsim::sweep::prepare_output(a.out, "");
+  op::RunSettings settings;
+  settings.threads = a.threads;
+  std::cerr << "jumpsim optimize: " << study.file << ": " << op::goal_name(study.goal) << std::endl;
+  const auto t0 = std::chrono::steady_clock::now();
+  nlohmann::json result = op::run_optimize_study(study, settings);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  result["wall_time_s"] = wall;
+  const std::string text = result.dump(2) + "\n";
+  if (a.out.empty()) std::cout << text;
+  else {
+    std::ofstream out(a.out);
+    out << text;
+    if (!out.flush()) throw jumpsim::InputError(a.out, "", "cannot write the result");
+  }
+  char figures[200];
+  std::snprintf(figures, sizeof figures, "%ld simulations in %.2f s", result.value("simulations", 0L), wall);
+  std::string summary = figures;
+  if (result.contains("roots")) summary += ", " + std::to_string(result["roots"].size()) + " roots/discontinuities";
+  if (result.contains("message")) summary += "; " + result["message"].get<std::string>();
+  std::cerr << one_line("jumpsim optimize: " + summary) << "\n";
+  return 0;
+}
+
 int merge_command(const std::string& out, const std::vector<std::string>& shards) {
   const jumpsim::sweep::MergeReport r = jumpsim::sweep::merge_shards(out, shards);
   std::cerr << "jumpsim merge: " << r.rows << " rows from " << r.shards << " shards -> " << out << "\n"
@@ -156,6 +194,12 @@ int main(int argc, char** argv) {
   sweep->add_option("--shard", sweep_args.shard, "I/N: compute only the points with index % N == I (into its own CSV)");
   sweep->add_flag("--quiet", sweep_args.quiet, "print nothing but errors");
 
+  OptimizeArgs optimize_args;
+  auto* optimize = app.add_subcommand("optimize", "zero crossings, design optimisation or calibration (STUDY.json's optimize block), with NLopt");
+  optimize->add_option("study", optimize_args.study, "study file (JSON)")->required();
+  optimize->add_option("--out", optimize_args.out, "write the result JSON here (default: stdout)");
+  auto* optimize_threads = optimize->add_option("--threads", optimize_args.threads, "threads (default: OMP_NUM_THREADS, else every core)");
+
   std::string merge_out;
   std::vector<std::string> merge_inputs;
   auto* merge = app.add_subcommand("merge", "merge the shard CSVs of one study into the CSV a single run would have written");
@@ -177,6 +221,7 @@ int main(int argc, char** argv) {
     if (*run) return run_command(model_path, sets, json, trajectory);
     if (*sweep) return sweep_command(sweep_args, threads_option->count() > 0);
     if (*merge) return merge_command(merge_out, merge_inputs);
+    if (*optimize) return optimize_command(optimize_args, optimize_threads->count() > 0);
     if (*validate) {
       const jumpsim::Model m = jumpsim::load_model_file(validate_path, parse_overrides(validate_sets, validate_path));
       std::cout << validate_path << ": ok (" << m.bodies.size() << " bodies, " << m.joints.size() << " joints, "

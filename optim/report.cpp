@@ -1,0 +1,114 @@
+#include "report.hpp"
+
+#include "core/load.hpp"
+#include "core/outputs.hpp"
+#include "sweep/csv.hpp"
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+
+namespace jumpsim::optim {
+
+using nlohmann::json;
+
+namespace {
+json number(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
+}  // namespace
+
+json sample_json(const Sample& s) {
+  json j = {{"value", s.x}, {"output", number(s.f)}, {"status", s.ok() ? "ok" : s.status}};
+  if (!s.ok() && s.status == "ok") j["status"] = "nan_output";
+  if (!s.message.empty()) j["message"] = s.message;
+  return j;
+}
+
+json root_json(const Root& r) {
+  json j = {{"value", r.value},
+            {"kind", root_kind_name(r.kind)},
+            {"bracket", {r.bracket_lo, r.bracket_hi}},
+            {"output", number(r.output)},
+            {"simulations", r.simulations},
+            {"refined_bracket", {number(r.refined_lo), number(r.refined_hi)}},
+            {"output_at_refined_bracket", {number(r.output_lo), number(r.output_hi)}}};
+  if (r.failed_simulations) j["failed_simulations"] = r.failed_simulations;
+  if (r.failed_scan_points) j["failed_scan_points"] = r.failed_scan_points;
+  if (!r.nlopt_result.empty()) j["nlopt_result"] = r.nlopt_result;
+  if (!r.message.empty()) j["message"] = r.message;
+  return j;
+}
+
+json roots_json(const RootReport& r) {
+  json roots = json::array(), scan = json::array();
+  for (const Root& root : r.roots) roots.push_back(root_json(root));
+  for (const Sample& s : r.scan) scan.push_back(sample_json(s));
+  json j = {{"roots", roots}, {"simulations", r.simulations}, {"failed_scan_points", r.failed_scan_points}, {"scan", scan}};
+  if (!r.message.empty()) j["message"] = r.message;
+  return j;
+}
+
+json parameters_json(const SearchSpec& s, const std::vector<double>& x) {
+  json j = json::object();
+  for (std::size_t i = 0; i < x.size() && i < s.parameters.size(); ++i) j[s.parameters[i].name] = x[i];
+  return j;
+}
+
+json starts_json(const SearchSpec& s, const MinimizeReport& r) {
+  json out = json::array();
+  for (const StartReport& st : r.starts)
+    out.push_back({{"start", st.start},
+                   {"from", parameters_json(s, st.x0)},
+                   {"best", parameters_json(s, st.x)},
+                   {"objective", number(st.objective)},
+                   {"feasible", st.feasible},
+                   {"max_violation", number(st.max_violation)},
+                   {"evaluations", st.evaluations},
+                   {"failures", st.failures},
+                   {"nlopt_code", result_code_name(st.code)},
+                   {"nlopt_result", st.result}});
+  return out;
+}
+
+std::string csv_line(const std::vector<std::string>& fields) {
+  std::string out;
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    if (i) out += ',';
+    sweep::append_csv_field(out, fields[i]);
+  }
+  return out + "\n";
+}
+
+void write_file(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw InputError(path, "", std::string("cannot write: ") + std::strerror(errno));
+    out << text;
+    out.flush();
+    if (!out) throw InputError(path, "", std::string("cannot write: ") + std::strerror(errno));
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw InputError(path, "", std::string("cannot write: ") + std::strerror(errno));
+}
+
+std::string history_csv(const SearchSpec& s, const std::vector<std::string>& output_columns, const MinimizeReport& r) {
+  std::vector<std::string> header{"start", "evaluation"};
+  for (const Parameter& p : s.parameters) header.push_back(p.name);
+  for (const std::string& c : output_columns) header.push_back(c);
+  header.insert(header.end(), {"nlopt_objective", "status", "message"});
+  std::string out = csv_line(header);
+  std::vector<std::string> row;
+  for (const Record& rec : r.history) {
+    row = {std::to_string(rec.start), std::to_string(rec.index)};
+    for (double x : rec.x) row.push_back(format_number(x));
+    for (std::size_t i = 0; i < output_columns.size(); ++i)
+      row.push_back(i < rec.evaluation.outputs.size() ? format_number(rec.evaluation.outputs[i]) : "nan");
+    row.push_back(format_number(rec.objective_seen));
+    row.push_back(rec.evaluation.status);
+    row.push_back(rec.evaluation.message);
+    out += csv_line(row);
+  }
+  return out;
+}
+
+}  // namespace jumpsim::optim

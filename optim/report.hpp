@@ -1,0 +1,34 @@
+// What an optimisation reports: JSON for roots, scans and starts, and the CSV and model
+// files beside the result (numbers as core's format_number, CSV fields as the sweep's).
+#pragma once
+
+#include "minimize.hpp"
+#include "roots.hpp"
+#include "study.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+namespace jumpsim::optim {
+
+nlohmann::json sample_json(const Sample& s);
+nlohmann::json root_json(const Root& r);
+// "roots", "scan", "simulations", "failed_scan_points", "message".
+nlohmann::json roots_json(const RootReport& r);
+
+nlohmann::json parameters_json(const SearchSpec& s, const std::vector<double>& x);  // {name: value}
+nlohmann::json starts_json(const SearchSpec& s, const MinimizeReport& r);
+
+// The CSV lines of a table; fields quoted as the sweep quotes them.
+std::string csv_line(const std::vector<std::string>& fields);
+
+// Writes a whole file (through a temporary renamed over it); an InputError if it cannot.
+void write_file(const std::string& path, const std::string& text);
+
+// The history of a search: start, evaluation, every parameter, the named outputs, the value
+// NLopt was given, status, message.
+std::string history_csv(const SearchSpec& s, const std::vector<std::string>& output_columns, const MinimizeReport& r);
+
+}  // namespace jumpsim::optim

@@ -1,0 +1,129 @@
+// An optimisation study: the sweep's study format ("model", "set") with an "optimize" block
+// instead of "sweep". load_optimize_study() checks everything before anything is simulated
+// (unknown keys, pointers, bounds, outputs, NLopt algorithm names and whether the algorithm
+// takes this problem, output files); every problem is an InputError naming the study file
+// and the JSON pointer (exit 2).
+//
+//   { "model": "prototype.json", "set": { "/epj/enabled": true },
+//     "optimize": { "mode": "zero_crossing" | "minimize" | "maximize" | "calibrate", ... },
+//     "output": { "csv": "...", "model": "..." } }     optional
+//
+// zero_crossing: "param", "bounds": [lo, hi], "output", "scan" (points, default 64),
+//   "xtol_abs" (default 1e-9 (hi - lo)), "algorithm" (default LN_BOBYQA), "max_evaluations"
+//   (per root, default 100), "touch_tol" (default 1e-9), "jump_factor" (default 10),
+//   "max_consecutive_failures" (default 5), "name" (default: the pointer's last token);
+//   optional "trace": { "name", "param", "values" | "linspace": [first, last, n] } finds the
+//   roots for every value of a second parameter, into output.csv (default results/<stem>.csv).
+// minimize / maximize: "parameters": [{ "name", "param", "bounds", "start" }], "objective"
+//   (an output), "constraints": [{ "output", "min" | "max" | "abs_max" }], and the search keys.
+// calibrate: "parameters", "cases": [{ "name", "set": {...} }] (default one case, the model
+//   itself), "targets": [{ "case", "output", "value", "weight" (default 1) }], search keys;
+//   minimises sum weight (output - value)^2 and writes the fitted model to output.model
+//   (default results/<stem>.model.json).
+// Search keys: "algorithm" (default LN_COBYLA with constraints, else LN_BOBYQA),
+//   "local_algorithm" (for AUGLAG and MLSL, default LN_BOBYQA), "starts" (default 1), "seed"
+//   (default 0), "stop": { "maxeval" (per start, default 200), "maxtime", "xtol_rel"
+//   (default 1e-4), "xtol_abs" (a number or one per parameter), "ftol_rel", "ftol_abs",
+//   "stopval" }, "constraint_tol" (default 1e-8), "failures": { "penalty",
+//   "max_consecutive" (default 10) }; the history of every evaluation goes to output.csv
+//   (default results/<stem>.history.csv).
+#pragma once
+
+#include "core/load.hpp"
+#include "nlopt_checked.hpp"
+#include "roots.hpp"
+#include "sweep/outputs.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace jumpsim::optim {
+
+enum class Goal { zero_crossing, minimize, maximize, calibrate };
+const char* goal_name(Goal g);
+
+struct Parameter {
+  std::string name;   // column of the history and trace CSVs, key of the result JSON
+  std::string param;  // JSON pointer into the model (a number)
+  double lo = 0, hi = 0;
+  double start = 0;   // the model's value, or "start"; the middle of the bounds if the model's value is outside them
+};
+
+struct Trace {
+  std::string name, param;
+  std::vector<double> values;
+};
+
+struct ZeroCrossingSpec {
+  Parameter param;  // start unused
+  const sweep::OutputField* output = nullptr;
+  RootSettings roots;  // lo, hi from param; threads set by the command
+  std::optional<Trace> trace;
+};
+
+// g(x) = y - bound <= 0 (max) or bound - y <= 0 (min); "abs_max": a gives max a and min -a.
+struct Constraint {
+  const sweep::OutputField* output = nullptr;
+  bool is_max = true;
+  double bound = 0;
+  std::string text;  // "omega_final <= 0.05"
+};
+
+struct FailurePolicy {
+  std::optional<double> penalty;  // objective at a failed point (minimisation sense); default: worst seen + its spread
+  int max_consecutive = 10;       // forced stop after this many failed simulations in a row
+};
+
+struct SearchSpec {
+  std::vector<Parameter> parameters;
+  nlopt_algorithm algorithm = NLOPT_LN_BOBYQA;
+  std::optional<nlopt_algorithm> local_algorithm;
+  std::uint64_t starts = 1, seed = 0;
+  StopCriteria stop;
+  double constraint_tol = 1e-8;
+  FailurePolicy failures;
+};
+
+struct MinimizeSpec {
+  const sweep::OutputField* objective = nullptr;
+  std::vector<Constraint> constraints;
+};
+
+struct Case {
+  std::string name;
+  std::vector<Override> set;  // on top of the study's "set"
+};
+
+struct Target {
+  std::size_t case_index = 0;
+  const sweep::OutputField* output = nullptr;
+  double value = 0, weight = 1;
+};
+
+struct CalibrateSpec {
+  std::vector<Case> cases;
+  std::vector<Target> targets;
+};
+
+struct OptimizeStudy {
+  std::string file;        // as given
+  std::string model_file;  // "model" as written (names the model in messages)
+  std::string model_path;  // resolved against the study's folder
+  nlohmann::json model_document;  // after "set"
+  nlohmann::json optimize;        // the "optimize" block as written (echoed in the result)
+  Goal goal = Goal::zero_crossing;
+  ZeroCrossingSpec zero;
+  SearchSpec search;
+  MinimizeSpec minimize;
+  CalibrateSpec calibrate;
+  std::string csv;           // trace CSV (zero_crossing with trace) or history CSV; "" if none
+  std::string fitted_model;  // calibrate
+};
+
+OptimizeStudy load_optimize_study(const std::string& path);
+
+}  // namespace jumpsim::optim

@@ -1,0 +1,55 @@
+// Evaluating a batch of points in memory (no CSV): each point is a list of values set by
+// JSON pointer in the study's model document, built and simulated the way run_study builds a
+// row's point, in parallel (OpenMP, dynamic schedule). Results come back in the order of the
+// points, and each depends only on its own values, so they are the same for any thread count.
+// The optimisation driver (optim/) scans and refines through this.
+#pragma once
+
+#include "core/load.hpp"
+#include "core/model.hpp"
+#include "core/outputs.hpp"
+#include "engine.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+namespace jumpsim::sweep {
+
+// The values that make one point: pointers that exist in the model document (checked when
+// the study was read), each with a value of the model's type.
+using PointValues = std::vector<Override>;
+
+struct PointResult {
+  std::string status;   // status_name() of the simulation, or kInvalidModel / kInternalError
+  std::string message;  // the simulation's message, or why the model was refused
+  Result result;        // outputs are NaN unless the point was simulated
+  bool simulated = false;
+};
+
+// The one place a point's Model is built from its document (load_model: every point is
+// validated like a model file). A faster derivation from an already loaded model can
+// replace this function without touching its callers.
+Model point_model(const nlohmann::json& document, const std::string& model_file);
+
+class PointEvaluator {
+ public:
+  // model_file names the model in messages (as the study wrote it).
+  PointEvaluator(nlohmann::json model_document, std::string model_file, SimulateFn simulate = simulate_point);
+
+  // One point in the calling thread; safe to call from several threads at once.
+  PointResult evaluate(const PointValues& values) const;
+  // Every point, in parallel on `threads` threads (0: OpenMP's default); results in order.
+  std::vector<PointResult> evaluate(const std::vector<PointValues>& points, int threads) const;
+
+  const nlohmann::json& model_document() const { return document_; }
+  const std::string& model_file() const { return model_file_; }
+
+ private:
+  nlohmann::json document_;
+  std::string model_file_;
+  SimulateFn simulate_;
+};
+
+}  // namespace jumpsim::sweep
