@@ -73,7 +73,7 @@ json run_design(const OptimizeStudy& study, const RunSettings& settings) {
   json constraints = json::array();
   for (const Constraint& c : m.constraints) constraints.push_back(c.text);
   out["constraints"] = constraints;
-  out["starts"] = starts_json(s, rep);
+  out["starts"] = starts_json(s, rep, maximize ? -1 : 1);
   if (rep.best < 0) {
     out["best"] = nullptr;
     out["message"] = "every evaluation failed: no design to report (see the history)";

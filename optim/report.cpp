@@ -54,13 +54,13 @@ json parameters_json(const SearchSpec& s, const std::vector<double>& x) {
   return j;
 }
 
-json starts_json(const SearchSpec& s, const MinimizeReport& r) {
+json starts_json(const SearchSpec& s, const MinimizeReport& r, double sense) {
   json out = json::array();
   for (const StartReport& st : r.starts)
     out.push_back({{"start", st.start},
                    {"from", parameters_json(s, st.x0)},
                    {"best", parameters_json(s, st.x)},
-                   {"objective", number(st.objective)},
+                   {"objective", number(sense * st.objective)},
                    {"feasible", st.feasible},
                    {"max_violation", number(st.max_violation)},
                    {"evaluations", st.evaluations},

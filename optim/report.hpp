@@ -19,7 +19,8 @@ nlohmann::json root_json(const Root& r);
 nlohmann::json roots_json(const RootReport& r);
 
 nlohmann::json parameters_json(const SearchSpec& s, const std::vector<double>& x);  // {name: value}
-nlohmann::json starts_json(const SearchSpec& s, const MinimizeReport& r);
+// sense: +1, or -1 for a maximisation (NLopt minimised -objective; the user sees the objective).
+nlohmann::json starts_json(const SearchSpec& s, const MinimizeReport& r, double sense = 1);
 
 // The CSV lines of a table; fields quoted as the sweep quotes them.
 std::string csv_line(const std::vector<std::string>& fields);
