@@ -63,21 +63,51 @@ void Ballistic::state_at(double t, Eigen::VectorXd& q, Eigen::VectorXd& v) const
 
 double Ballistic::apex_time() const { return t0 + std::max(0.0, vcom0.y() / gravity); }
 
+namespace {
+
+// Each contact point as (CoM offset at t0): y(t) = com_y(t) + [R(omega s) r0]_y.
+struct FlightPoint {
+  int contact;
+  Vec2 r0;
+};
+
+double largest_reach(const std::vector<FlightPoint>& pts) {
+  double reach = 0;
+  for (const FlightPoint& p : pts) reach = std::max(reach, p.r0.norm());
+  return reach;
+}
+
+// No point is lower than the CoM minus its distance from it, so nothing can touch the
+// ground while the CoM is higher than `reach` (plus a margin): the scan skips that window.
+struct ClearWindow {
+  double from = 0, to = 0;  // empty when from >= to
+};
+ClearWindow clear_window(const Ballistic& b, double reach) {
+  ClearWindow w;
+  if (b.gravity <= 0) return w;
+  const double clearance = b.com0.y() - (reach + 1e-6);
+  const double vy = b.vcom0.y();
+  // com_y(t0 + s) - (reach + margin) = clearance + vy s - g/2 s^2, a downward parabola.
+  const double disc = vy * vy + 2 * b.gravity * clearance;
+  if (disc <= 0) return w;
+  const double root = std::sqrt(disc);
+  w.from = b.t0 + std::max(0.0, (vy - root) / b.gravity);
+  w.to = b.t0 + (vy + root) / b.gravity;
+  return w;
+}
+
+}  // namespace
+
 Touchdown find_touchdown(const Model& m, const Ballistic& b, double t_end) {
-  // Each contact point as (CoM offset at t0): y(t) = com_y(t) + [R(omega s) r0]_y.
-  struct Point {
-    int contact;
-    Vec2 r0;
-  };
-  std::vector<Point> pts;
+  std::vector<FlightPoint> pts;
   auto add = [&](int contact, const BodyPoint& p) {
     pts.push_back({contact, world_point(b.q0, p.body, p.local) - b.com0});
   };
   for (std::size_t k = 0; k < m.contacts.size(); ++k) add(static_cast<int>(k), m.contacts[k]);
   add(-1, m.foot.point);
 
-  auto height = [&](const Point& p, double t) { return b.com_at(t).y() + rotate(b.omega * (t - b.t0), p.r0).y(); };
-  auto rate = [&](const Point& p, double t) {
+  auto height = [&](const FlightPoint& p, double t) { return b.com_at(t).y() + rotate(b.omega * (t - b.t0), p.r0).y(); };
+  auto rate = [&](const FlightPoint& p, double t) {
     return b.vcom0.y() - b.gravity * (t - b.t0) + b.omega * perp(rotate(b.omega * (t - b.t0), p.r0)).y();
   };
   auto bisect = [](auto&& f, double lo, double hi) {  // f(lo) > 0 >= f(hi)
@@ -93,9 +123,16 @@ Touchdown find_touchdown(const Model& m, const Ballistic& b, double t_end) {
   // that short holds at most one extremum of each height (a dip we then bracket).
   const double dt = std::min(2e-3, 0.1 / std::max(std::abs(b.omega), 1e-9));
   Touchdown td;
-  for (double a = b.t0; a < t_end && !td.found; a += dt) {
-    const double c = std::min(a + dt, t_end);
-    for (const Point& p : pts) {
+  const ClearWindow clear = clear_window(b, largest_reach(pts));
+  double a = b.t0;
+  while (a < t_end && !td.found) {
+    if (a >= clear.from && a < clear.to) {
+      a = clear.to;
+      continue;
+    }
+    double c = std::min(a + dt, t_end);
+    if (a < clear.from) c = std::min(c, clear.from);
+    for (const FlightPoint& p : pts) {
       const double ya = height(p, a), yc = height(p, c);
       double hit = -1;
       if (ya > 0 && yc <= 0) {
@@ -106,6 +143,7 @@ Touchdown find_touchdown(const Model& m, const Ballistic& b, double t_end) {
       }
       if (hit >= 0 && (!td.found || hit < td.t)) td = {true, hit, p.contact};
     }
+    a = c;
   }
   return td;
 }

@@ -31,9 +31,10 @@ struct Touchdown {
 };
 
 // First time after t0 (up to t_end) that any contact point (outline vertices and the foot)
-// comes down to y = 0. Samples finely enough that each point's height has at most one
-// extremum per interval, then brackets either a sign change or a dip below zero and
-// refines it by bisection to machine precision.
+// comes down to y = 0. Starts where the CoM is first low enough for any point to reach the
+// ground, samples finely enough that each point's height has at most one extremum per
+// interval, then brackets either a sign change or a dip below zero and refines it by
+// bisection to machine precision.
 Touchdown find_touchdown(const Model& model, const Ballistic& b, double t_end);
 
 }  // namespace jumpsim
