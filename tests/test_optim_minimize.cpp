@@ -1,0 +1,238 @@
+// Multi-start constrained minimisation (optim/minimize) on closed-form problems: a known
+// constrained optimum, multi-start and thread independence, failures, exceptions.
+#include "optim/minimize.hpp"
+#include "optim/nlopt_checked.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+
+namespace jumpsim::optim {
+namespace {
+
+SearchSpec box(std::vector<std::pair<double, double>> bounds, const char* algorithm, std::uint64_t starts = 1) {
+  SearchSpec s;
+  for (std::size_t i = 0; i < bounds.size(); ++i) {
+    Parameter p;
+    p.name = std::string("x").append(std::to_string(i));
+    p.param = std::string("/x/").append(std::to_string(i));
+    p.lo = bounds[i].first, p.hi = bounds[i].second;
+    p.start = 0.5 * (p.lo + p.hi);
+    s.parameters.push_back(p);
+  }
+  s.algorithm = *algorithm_from_name(algorithm);
+  s.starts = starts;
+  s.seed = 11;
+  s.stop.xtol_rel = 1e-8;
+  s.stop.maxeval = 2000;
+  return s;
+}
+
+// min (x - 1)^2 + (y - 2)^2 subject to x + y <= 2: the optimum is (0.5, 1.5), f = 0.5.
+Evaluation constrained_paraboloid(const std::vector<double>& x) {
+  Evaluation e;
+  e.objective = std::pow(x[0] - 1, 2) + std::pow(x[1] - 2, 2);
+  e.constraints = {x[0] + x[1] - 2};
+  e.outputs = {e.objective};
+  return e;
+}
+
+TEST(OptimMinimize, FindsTheKnownConstrainedOptimum) {
+  for (const char* algorithm : {"LN_COBYLA", "AUGLAG"}) {
+    MinimizeSettings ms;
+    ms.search = box({{-5, 5}, {-5, 5}}, algorithm);
+    if (std::string(algorithm) == "AUGLAG") ms.search.local_algorithm = NLOPT_LN_BOBYQA;
+    ms.search.constraint_tol = 1e-10;
+    ms.constraints = 1;
+    const MinimizeReport r = minimize(ms, constrained_paraboloid);
+    ASSERT_EQ(r.best, 0) << algorithm;
+    const StartReport& b = r.starts[0];
+    EXPECT_TRUE(b.feasible) << algorithm;
+    EXPECT_NEAR(b.x[0], 0.5, 1e-4) << algorithm;
+    EXPECT_NEAR(b.x[1], 1.5, 1e-4) << algorithm;
+    EXPECT_NEAR(b.objective, 0.5, 1e-4) << algorithm;
+    EXPECT_GT(b.code, 0) << algorithm << ": " << b.result;
+    EXPECT_EQ(r.history.size(), static_cast<std::size_t>(b.evaluations));
+  }
+}
+
+TEST(OptimMinimize, UnconstrainedOptimumOnABound) {
+  MinimizeSettings ms;
+  ms.search = box({{2, 3}}, "LN_BOBYQA");
+  const MinimizeReport r = minimize(ms, [](const std::vector<double>& x) {
+    Evaluation e;
+    e.objective = (x[0] - 1) * (x[0] - 1);
+    return e;
+  });
+  EXPECT_NEAR(r.starts[0].x[0], 2.0, 1e-7);
+}
+
+// Many local minima; the global one is near x = -0.3.
+Evaluation wavy(const std::vector<double>& x) {
+  Evaluation e;
+  e.objective = std::sin(5 * x[0]) + 0.1 * x[0] * x[0] + 0.5 * x[0] * 0.1;
+  return e;
+}
+
+TEST(OptimMinimize, MultiStartFindsTheGlobalMinimumAndIsThreadIndependent) {
+  MinimizeSettings ms;
+  ms.search = box({{-6, 6}}, "LN_BOBYQA", 12);
+  ms.threads = 1;
+  const MinimizeReport one = minimize(ms, wavy);
+  ms.threads = 2;
+  const MinimizeReport two = minimize(ms, wavy);
+  // The global minimum on [-6, 6] by brute force.
+  double best = 1e9, at = 0;
+  for (double x = -6; x <= 6; x += 1e-5)
+    if (wavy({x}).objective < best) best = wavy({x}).objective, at = x;
+  ASSERT_GE(one.best, 0);
+  EXPECT_NEAR(one.starts[static_cast<std::size_t>(one.best)].x[0], at, 1e-3);
+  EXPECT_NEAR(one.starts[static_cast<std::size_t>(one.best)].objective, best, 1e-8);
+  ASSERT_EQ(one.history.size(), two.history.size());
+  for (std::size_t i = 0; i < one.history.size(); ++i) {
+    EXPECT_EQ(one.history[i].start, two.history[i].start);
+    EXPECT_EQ(one.history[i].x, two.history[i].x);
+  }
+  EXPECT_EQ(one.best, two.best);
+  // Different starts really start elsewhere.
+  EXPECT_NE(one.starts[1].x0, one.starts[2].x0);
+}
+
+TEST(OptimMinimize, StochasticGlobalAlgorithmIsReproducibleAcrossThreads) {
+  MinimizeSettings ms;
+  ms.search = box({{-6, 6}, {-2, 2}}, "GN_ISRES", 3);
+  ms.search.stop.maxeval = 300;
+  ms.constraints = 1;
+  const Problem p = [](const std::vector<double>& x) {
+    Evaluation e = wavy(x);
+    e.objective += x[1] * x[1];
+    e.constraints = {x[1] - 1};
+    return e;
+  };
+  ms.threads = 1;
+  const MinimizeReport one = minimize(ms, p);
+  ms.threads = 2;
+  const MinimizeReport two = minimize(ms, p);
+  ASSERT_EQ(one.history.size(), two.history.size());
+  for (std::size_t i = 0; i < one.history.size(); ++i) EXPECT_EQ(one.history[i].x, two.history[i].x);
+}
+
+TEST(OptimMinimize, StartPointsAreSeededAndInsideTheBounds) {
+  SearchSpec s = box({{0, 1}, {10, 20}}, "LN_BOBYQA");
+  s.parameters[0].start = 0.25;
+  EXPECT_EQ(start_point(s, 0), (std::vector<double>{0.25, 15}));
+  const std::vector<double> a = start_point(s, 3), b = start_point(s, 3);
+  EXPECT_EQ(a, b);
+  EXPECT_GT(a[0], 0);
+  EXPECT_LT(a[0], 1);
+  EXPECT_GT(a[1], 10);
+  EXPECT_LT(a[1], 20);
+  s.seed = 12;
+  EXPECT_NE(start_point(s, 3), a);
+}
+
+TEST(OptimMinimize, FailedPointsArePenalisedAndAvoided) {
+  // The simulation "fails" for x > 0.7 and the objective falls towards it, so the search
+  // steps into the failed region and must come back to its edge.
+  MinimizeSettings ms;
+  ms.search = box({{0, 1}}, "LN_COBYLA");
+  ms.search.parameters[0].start = 0.2;
+  ms.search.failures.max_consecutive = 50;
+  const MinimizeReport r = minimize(ms, [](const std::vector<double>& x) {
+    Evaluation e;
+    if (x[0] > 0.7) {
+      e.ok = false;
+      e.status = "no_relock";
+      e.message = "landed before the EPJ relocked";
+      return e;
+    }
+    e.objective = -x[0];
+    return e;
+  });
+  ASSERT_EQ(r.best, 0);
+  EXPECT_LE(r.starts[0].x[0], 0.7);
+  EXPECT_GE(r.starts[0].x[0], 0.69);
+  EXPECT_GT(r.starts[0].failures, 0);
+  EXPECT_EQ(r.failures, r.starts[0].failures);
+  int failed = 0;
+  for (const Record& rec : r.history)
+    if (!rec.evaluation.ok) {
+      ++failed;
+      EXPECT_EQ(rec.evaluation.status, "no_relock");
+    }
+  EXPECT_EQ(failed, r.starts[0].failures);
+}
+
+TEST(OptimMinimize, RepeatedFailuresForceAStopThatIsReported) {
+  MinimizeSettings ms;
+  ms.search = box({{0, 1}, {0, 1}}, "LN_COBYLA", 2);
+  ms.search.failures.max_consecutive = 4;
+  const MinimizeReport r = minimize(ms, [](const std::vector<double>&) {
+    Evaluation e;
+    e.ok = false;
+    e.status = "solver_failure";
+    return e;
+  });
+  EXPECT_EQ(r.best, -1);
+  for (const StartReport& s : r.starts) {
+    EXPECT_EQ(s.code, NLOPT_FORCED_STOP);
+    EXPECT_EQ(s.evaluations, 4);
+    EXPECT_NE(s.result.find("forced stop"), std::string::npos) << s.result;
+    EXPECT_NE(s.result.find("4 simulations in a row failed (last: solver_failure at x0 = "), std::string::npos) << s.result;
+  }
+}
+
+TEST(OptimMinimize, NanObjectiveCountsAsAFailure) {
+  MinimizeSettings ms;
+  ms.search = box({{0, 1}}, "LN_BOBYQA");
+  ms.search.failures.max_consecutive = 3;
+  const MinimizeReport r = minimize(ms, [](const std::vector<double>&) {
+    Evaluation e;
+    e.objective = NAN;
+    return e;
+  });
+  EXPECT_EQ(r.starts[0].failures, 3);
+  EXPECT_EQ(r.history[0].evaluation.status, "nan_output");
+}
+
+TEST(OptimMinimize, AnExceptionInsideTheCallbackNamesTheStartAndPoint) {
+  MinimizeSettings ms;
+  ms.search = box({{0, 1}}, "LN_BOBYQA", 3);
+  ms.threads = 2;
+  try {
+    minimize(ms, [](const std::vector<double>& x) -> Evaluation {
+      if (x[0] != 0.5) throw std::logic_error("bug in the model");
+      Evaluation e;
+      e.objective = 1;
+      return e;
+    });
+    FAIL() << "no error";
+  } catch (const EvaluationError& e) {
+    const std::string what = e.what();
+    // Start 0 begins at 0.5 (fine) and throws at its second point; start 1 throws at once:
+    // the error reported is the first start's.
+    EXPECT_NE(what.find("start 0, evaluation 1 at x0 = "), std::string::npos) << what;
+    EXPECT_NE(what.find("bug in the model"), std::string::npos);
+  }
+}
+
+TEST(OptimMinimize, NloptResultCodesInWords) {
+  EXPECT_EQ(result_code_name(NLOPT_XTOL_REACHED), "NLOPT_XTOL_REACHED");
+  EXPECT_EQ(result_words(NLOPT_MAXEVAL_REACHED), "stopped: maxeval evaluations were spent");
+  EXPECT_EQ(result_words(NLOPT_FORCED_STOP), "stopped: forced stop");
+  try {
+    check(NLOPT_INVALID_ARGS, "nlopt_set_lower_bounds");
+    FAIL();
+  } catch (const NloptError& e) {
+    EXPECT_STREQ(e.what(), "nlopt_set_lower_bounds: failure: invalid arguments");
+  }
+  EXPECT_FALSE(algorithm_from_name("LN_NOSUCH"));
+  EXPECT_EQ(*algorithm_from_name("LN_BOBYQA"), NLOPT_LN_BOBYQA);
+  EXPECT_FALSE(is_derivative_free(NLOPT_LD_LBFGS));
+  EXPECT_TRUE(is_derivative_free(NLOPT_GN_ISRES));
+  EXPECT_TRUE(needs_local_algorithm(NLOPT_AUGLAG));
+}
+
+}  // namespace
+}  // namespace jumpsim::optim
