@@ -1,0 +1,162 @@
+// Reading optimisation studies (optim/study): what is accepted, and every bad block is an
+// InputError naming the study file and the JSON pointer.
+#include "optim/study.hpp"
+#include "support.hpp"
+
+#include <gtest/gtest.h>
+
+namespace jumpsim::optim {
+namespace {
+
+using nlohmann::json;
+using test::TempDir;
+
+json zero_block() {
+  return {{"mode", "zero_crossing"}, {"param", "/epj/stiffness"}, {"bounds", {1000, 2000}}, {"output", "omega_final"}, {"scan", 8}};
+}
+json minimize_block() {
+  return {{"mode", "maximize"},
+          {"objective", "jump_distance"},
+          {"parameters", json::array({{{"name", "k"}, {"param", "/epj/stiffness"}, {"bounds", {1000, 2000}}}})},
+          {"constraints", json::array({{{"output", "omega_final"}, {"abs_max", 0.05}}})}};
+}
+json calibrate_block() {
+  return {{"mode", "calibrate"},
+          {"parameters", json::array({{{"param", "/epj/stiffness"}, {"bounds", {1000, 2000}}}})},
+          {"cases", json::array({{{"name", "on"}}, {{"name", "off"}, {"set", {{"/epj/enabled", false}}}}})},
+          {"targets", json::array({{{"case", "on"}, {"output", "omega_final"}, {"value", 0}}})}};
+}
+
+struct StudyFiles {
+  TempDir dir;
+  std::string write(const json& study) {
+    dir.write("prototype.json", test::prototype_document().dump());
+    json s = study;
+    if (!s.contains("model")) s["model"] = "prototype.json";
+    const std::string mode = s.contains("optimize") && s["optimize"].is_object() ? s["optimize"].value("mode", "") : "";
+    if (!s.contains("output") && mode != "zero_crossing") {  // the outputs in the temporary folder, not in results/
+      s["output"] = {{"csv", dir.file("out/history.csv")}};
+      if (mode == "calibrate") s["output"]["model"] = dir.file("out/fitted.json");
+    }
+    return dir.write("study.json", s.dump(2));
+  }
+};
+
+// The study loads with `value` at `pointer` of the block, or fails at `where` with `what`.
+void expect_error(json study, const std::string& where, const std::string& what) {
+  StudyFiles f;
+  const std::string path = f.write(study);
+  try {
+    load_optimize_study(path);
+    FAIL() << "accepted; expected an error at " << where;
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), path);
+    EXPECT_EQ(e.pointer(), where) << e.what();
+    EXPECT_NE(e.detail().find(what), std::string::npos) << e.what();
+  }
+}
+json with_block(const json& block, const std::string& pointer, const json& value) {
+  return {{"optimize", test::with(block, pointer, value)}};
+}
+json without_key(const json& block, const std::string& pointer) { return {{"optimize", test::without(block, pointer)}}; }
+
+TEST(OptimStudy, ZeroCrossingDefaults) {
+  StudyFiles f;
+  const OptimizeStudy s = load_optimize_study(f.write({{"optimize", zero_block()}}));
+  EXPECT_EQ(s.goal, Goal::zero_crossing);
+  EXPECT_EQ(s.zero.param.name, "stiffness");
+  EXPECT_EQ(s.zero.output->name, std::string("omega_final"));
+  EXPECT_EQ(s.zero.roots.scan, 8);
+  EXPECT_EQ(s.zero.roots.lo, 1000);
+  EXPECT_EQ(s.zero.roots.hi, 2000);
+  EXPECT_DOUBLE_EQ(s.zero.roots.xtol_abs, 1e-6);
+  EXPECT_EQ(s.zero.roots.algorithm, NLOPT_LN_BOBYQA);
+  EXPECT_TRUE(s.csv.empty());
+}
+
+TEST(OptimStudy, SearchDefaultsAndStart) {
+  StudyFiles f;
+  const OptimizeStudy s = load_optimize_study(f.write({{"optimize", minimize_block()}}));
+  EXPECT_EQ(s.goal, Goal::maximize);
+  EXPECT_EQ(s.search.algorithm, NLOPT_LN_COBYLA);  // constraints: COBYLA by default
+  ASSERT_EQ(s.minimize.constraints.size(), 2u);    // abs_max: two one-sided constraints
+  EXPECT_EQ(s.minimize.constraints[0].text, "omega_final <= 0.05");
+  EXPECT_EQ(s.minimize.constraints[1].text, "omega_final >= -0.05");
+  EXPECT_EQ(s.search.parameters[0].start, 1566);  // the model's value
+  EXPECT_EQ(s.search.starts, 1u);
+  EXPECT_EQ(s.search.stop.maxeval, 200);
+}
+
+TEST(OptimStudy, CalibrateCasesAndTargets) {
+  StudyFiles f;
+  const OptimizeStudy s = load_optimize_study(f.write({{"optimize", calibrate_block()}}));
+  ASSERT_EQ(s.calibrate.cases.size(), 2u);
+  EXPECT_EQ(s.calibrate.cases[1].set.at(0).pointer, "/epj/enabled");
+  EXPECT_EQ(s.search.algorithm, NLOPT_LN_BOBYQA);
+  EXPECT_EQ(s.search.parameters[0].name, "stiffness");
+  EXPECT_NE(s.fitted_model.find("fitted.json"), std::string::npos);
+}
+
+TEST(OptimStudy, BadBlocksNameTheirPointer) {
+  const json z = zero_block(), m = minimize_block(), c = calibrate_block();
+  expect_error({{"model", "prototype.json"}}, "/optimize", "missing required value");
+  expect_error(with_block(z, "/mode", "bisect"), "/optimize/mode", "unknown mode 'bisect'");
+  expect_error(with_block(z, "/bounds", {2000, 2000}), "/optimize/bounds", "empty bounds");
+  expect_error(with_block(z, "/bounds", {2000, 1000}), "/optimize/bounds", "inverted bounds");
+  expect_error(with_block(z, "/bounds", {1000}), "/optimize/bounds", "expected [lo, hi]");
+  expect_error(with_block(z, "/bounds/1", "x"), "/optimize/bounds/1", "expected a number");
+  expect_error(with_block(z, "/output", "omega"), "/optimize/output", "unknown output 'omega'");
+  expect_error(with_block(z, "/algorithm", "LN_FASTEST"), "/optimize/algorithm", "unknown NLopt algorithm 'LN_FASTEST'");
+  expect_error(with_block(z, "/algorithm", "LD_LBFGS"), "/optimize/algorithm", "needs gradients");
+  expect_error(with_block(z, "/algorithm", "LN_NEWUOA_BOUND"), "/optimize/algorithm", "cannot refine a bracket");
+  expect_error(with_block(z, "/algorithm", "AUGLAG"), "/optimize/algorithm", "wraps a local optimiser");
+  expect_error(with_block(z, "/scan", 1), "/optimize/scan", "a whole number from 2");
+  expect_error(with_block(z, "/scan", 2.5), "/optimize/scan", "a whole number from 2");
+  expect_error(with_block(z, "/xtol_abs", -1), "/optimize/xtol_abs", "must be > 0");
+  expect_error(with_block(z, "/max_evaluations", 0), "/optimize/max_evaluations", "a whole number from 1");
+  expect_error(with_block(z, "/speed", 1), "/optimize/speed", "unknown key");
+  expect_error(with_block(z, "/param", "/epj/stiff"), "/optimize/param", "has no value at /epj/stiff");
+  expect_error(with_block(z, "/param", "/epj/enabled"), "/optimize/param", "only numbers can be varied");
+  expect_error(with_block(z, "/param", "epj"), "/optimize/param", "not a JSON pointer");
+  expect_error(with_block(z, "/trace", {{"param", "/epj/stiffness"}, {"values", {1}}}), "/optimize/trace/param", "trace another one");
+  expect_error(with_block(z, "/trace", {{"param", "/epj/joint_x"}}), "/optimize/trace", "\"values\"");
+  expect_error(with_block(z, "/trace", {{"param", "/epj/joint_x"}, {"values", json::array()}}), "/optimize/trace/values", "must not be empty");
+
+  expect_error(with_block(m, "/objective", "height"), "/optimize/objective", "unknown output 'height'");
+  expect_error(with_block(m, "/algorithm", "LN_BOBYQA"), "/optimize/algorithm", "does not take this problem");
+  const json auglag = test::with(m, "/algorithm", "AUGLAG");
+  expect_error(with_block(auglag, "/local_algorithm", "LD_MMA"), "/optimize/local_algorithm", "needs gradients");
+  expect_error(with_block(m, "/local_algorithm", "LN_BOBYQA"), "/optimize/local_algorithm", "does not use a local algorithm");
+  expect_error(with_block(m, "/constraints/0", {{"output", "omega_final"}}), "/optimize/constraints/0", "\"min\", \"max\" or \"abs_max\"");
+  expect_error(with_block(m, "/constraints/0/abs_max", -1), "/optimize/constraints/0/abs_max", "must not be negative");
+  expect_error(with_block(m, "/parameters", json::array()), "/optimize/parameters", "must not be empty");
+  expect_error(with_block(m, "/parameters/0/start", 500), "/optimize/parameters/0/start", "within the bounds");
+  expect_error(with_block(m, "/parameters/0/bounds", {3, 1}), "/optimize/parameters/0/bounds", "inverted");
+  expect_error(with_block(m, "/parameters/1", {{"param", "/epj/stiffness"}, {"bounds", {1, 2}}}), "/optimize/parameters/1/param",
+               "already a parameter");
+  expect_error(with_block(m, "/starts", 0), "/optimize/starts", "a whole number from 1");
+  expect_error(with_block(m, "/stop", {{"maxevals", 3}}), "/optimize/stop/maxevals", "unknown key");
+  expect_error(with_block(m, "/stop", {{"xtol_abs", {1, 2}}}), "/optimize/stop/xtol_abs", "one number per parameter");
+  expect_error(with_block(m, "/failures", {{"max_consecutive", 0}}), "/optimize/failures/max_consecutive", "a whole number from 1");
+
+  expect_error(with_block(c, "/targets/0/case", "of"), "/optimize/targets/0/case", "no case is named 'of'");
+  expect_error(without_key(c, "/targets/0/case"), "/optimize/targets/0", "say which one");
+  expect_error(with_block(c, "/targets/0/weight", 0), "/optimize/targets/0/weight", "must be > 0");
+  expect_error(with_block(c, "/cases/1/set", {{"/epj/stiffness", 1}}), "/optimize/cases/1/set/~1epj~1stiffness", "is fitted");
+  expect_error(with_block(c, "/cases/1/set", {{"/epj/enabled", 1}}), "/optimize/cases/1/set/~1epj~1enabled", "expected a boolean");
+  expect_error(with_block(c, "/cases/1/set", {{"/epj/damping", -1.0}}), "/optimize/cases/1/set/~1epj~1damping", "does not accept");
+  expect_error(with_block(c, "/cases/1/name", "on"), "/optimize/cases/1/name", "two cases are named 'on'");
+}
+
+TEST(OptimStudy, BadTopLevelNamesItsPointer) {
+  expect_error({{"optimize", zero_block()}, {"sweep", json::object()}}, "/sweep", "not \"sweep\"");
+  expect_error({{"optimize", zero_block()}, {"set", {{"/epj/stiffnes", 1}}}}, "/set/~1epj~1stiffnes", "has no value");
+  expect_error({{"optimize", zero_block()}, {"set", {{"/epj/stiffness", 1}}}}, "/optimize/param", "also fixed by \"set\"");
+  expect_error({{"optimize", zero_block()}, {"output", {{"csv", "x.csv"}}}}, "/output/csv", "without a trace writes no CSV");
+  expect_error({{"optimize", minimize_block()}, {"output", {{"model", "m.json"}}}}, "/output/model", "only a calibrate study");
+  expect_error({{"optimize", minimize_block()}, {"output", {{"csv", "/proc/no/such/dir/h.csv"}}}}, "/output/csv", "/proc/no/such/dir/h.csv");
+  expect_error({{"optimize", zero_block()}, {"model", "missing.json"}}, "/model", "cannot open the model file");
+}
+
+}  // namespace
+}  // namespace jumpsim::optim
