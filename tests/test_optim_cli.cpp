@@ -1,0 +1,259 @@
+// jumpsim optimize end to end with the real simulator (kept short), and the in-memory batch
+// evaluation it uses (sweep/evaluate).
+#include "core/load.hpp"
+#include "core/simulate.hpp"
+#include "optim/drivers.hpp"
+#include "optim/study.hpp"
+#include "support.hpp"
+#include "sweep/evaluate.hpp"
+#include "sweep/outputs.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace jumpsim {
+namespace {
+
+using nlohmann::json;
+using test::run_cli;
+using test::TempDir;
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// A study next to a copy of the prototype, outputs in the same folder.
+std::string write_study(const TempDir& dir, json optimize, json output = nullptr) {
+  dir.write("prototype.json", test::prototype_document().dump(2));
+  json s = {{"model", "prototype.json"}, {"optimize", std::move(optimize)}};
+  if (!output.is_null()) s["output"] = std::move(output);
+  return dir.write("study.json", s.dump(2));
+}
+
+double omega_final_at(const std::vector<Override>& set) {
+  json doc = test::prototype_document();
+  for (const Override& o : set) apply_override(doc, o, "prototype.json");
+  return simulate(load_model(doc, "prototype.json")).omega_final;
+}
+
+TEST(OptimCli, ZeroCrossingOfTheRealModel) {
+  TempDir dir;
+  const std::string study = write_study(dir, {{"mode", "zero_crossing"}, {"param", "/epj/stiffness"}, {"bounds", {1000, 2000}},
+                                              {"output", "omega_final"}, {"scan", 6}, {"xtol_abs", 1e-3}});
+  const auto r = run_cli({"optimize", study, "--out", dir.file("r.json"), "--threads", "2"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(r.out.empty());
+  const json j = json::parse(slurp(dir.file("r.json")));
+  ASSERT_EQ(j.at("roots").size(), 1u);
+  const json& root = j["roots"][0];
+  EXPECT_EQ(root.at("kind"), "crossing");
+  const double k = root.at("value");
+  EXPECT_GE(k, root["bracket"][0].get<double>());
+  EXPECT_LE(k, root["bracket"][1].get<double>());
+  EXPECT_LE(root.at("simulations").get<int>(), 30);
+  // omega_final really vanishes there, and has opposite signs 0.01 N/m either side.
+  EXPECT_LT(std::abs(omega_final_at({{"/epj/stiffness", k}})), 1e-6);
+  EXPECT_LT(omega_final_at({{"/epj/stiffness", k - 0.01}}) * omega_final_at({{"/epj/stiffness", k + 0.01}}), 0);
+  EXPECT_EQ(j.at("scan").size(), 6u);
+  EXPECT_EQ(j.at("simulations").get<int>(), 6 + root["simulations"].get<int>());
+  EXPECT_NE(r.err.find("simulations"), std::string::npos);
+}
+
+TEST(OptimCli, ResultsDoNotDependOnThreads) {
+  TempDir dir;
+  const std::string study = write_study(dir, {{"mode", "zero_crossing"}, {"param", "/epj/joint_y"}, {"bounds", {0.004, 0.007}},
+                                              {"output", "omega_final"}, {"scan", 5}, {"xtol_abs", 1e-8}});
+  const auto one = run_cli({"optimize", study, "--threads", "1"}), two = run_cli({"optimize", study, "--threads", "2"});
+  ASSERT_EQ(one.exit_code, 0) << one.err;
+  ASSERT_EQ(two.exit_code, 0) << two.err;
+  json a = json::parse(one.out), b = json::parse(two.out);
+  a.erase("wall_time_s"), b.erase("wall_time_s");
+  EXPECT_EQ(a, b);
+}
+
+TEST(OptimCli, FailedScanPointsAreReportedNotSkipped) {
+  // Stiff springs make the EPJ miss its relock (no_relock) in the current prototype.
+  TempDir dir;
+  const std::string study = write_study(dir, {{"mode", "zero_crossing"}, {"param", "/epj/stiffness"}, {"bounds", {2500, 4000}},
+                                              {"output", "omega_final"}, {"scan", 4}});
+  const auto r = run_cli({"optimize", study});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  int failed = 0;
+  for (const json& s : j.at("scan"))
+    if (s.at("status") != "ok") {
+      ++failed;
+      EXPECT_TRUE(s.at("output").is_null());
+      EXPECT_TRUE(s.contains("message"));
+    }
+  EXPECT_GT(failed, 0);
+  EXPECT_EQ(j.at("failed_scan_points").get<int>(), failed);
+  EXPECT_NE(j.at("message").get<std::string>().find("scanned points failed"), std::string::npos);
+}
+
+TEST(OptimCli, TraceWritesACurveOfRoots) {
+  TempDir dir;
+  const std::string study = write_study(dir,
+                                        {{"mode", "zero_crossing"}, {"param", "/epj/stiffness"}, {"bounds", {300, 4000}},
+                                         {"output", "omega_final"}, {"scan", 12}, {"xtol_abs", 1e-2},
+                                         {"trace", {{"name", "x"}, {"param", "/epj/joint_x"}, {"values", {0.0515, 0.0525, 0.058}}}}},
+                                        {{"csv", dir.file("trace.csv")}});
+  const auto r = run_cli({"optimize", study});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string csv = slurp(dir.file("trace.csv"));
+  std::istringstream lines(csv);
+  std::string header, row1, row2, row3;
+  std::getline(lines, header), std::getline(lines, row1), std::getline(lines, row2), std::getline(lines, row3);
+  EXPECT_EQ(header, "x,root,stiffness,kind,omega_final,bracket_lo,bracket_hi,simulations,failed_scan_points,message");
+  EXPECT_EQ(row1.rfind("0.0515,0,", 0), 0u) << row1;
+  EXPECT_NE(row1.find(",crossing,"), std::string::npos);
+  EXPECT_EQ(row2.rfind("0.0525,0,", 0), 0u) << row2;
+  EXPECT_NE(row3.find(",none,"), std::string::npos) << row3;  // no crossing in 300..4000 at x = 0.058
+  // k*(x) rises with x (the stiffer spring makes up for the joint further forward).
+  const double k1 = std::stod(row1.substr(row1.find(",0,") + 3)), k2 = std::stod(row2.substr(row2.find(",0,") + 3));
+  EXPECT_GT(k2, k1);
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j.at("curve").size(), 3u);
+}
+
+TEST(OptimCli, MaximiseUnderAConstraint) {
+  TempDir dir;
+  const std::string study = write_study(
+      dir,
+      {{"mode", "maximize"},
+       {"objective", "jump_distance"},
+       {"parameters", json::array({{{"name", "k"}, {"param", "/epj/stiffness"}, {"bounds", {1000, 2000}}}})},
+       {"constraints", json::array({{{"output", "omega_final"}, {"abs_max", 0.05}}})},
+       {"starts", 2},
+       {"stop", {{"maxeval", 40}, {"xtol_abs", 1e-3}}}},
+      {{"csv", dir.file("history.csv")}});
+  const auto r = run_cli({"optimize", study});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  const json& best = j.at("best");
+  EXPECT_TRUE(best.at("feasible").get<bool>());
+  EXPECT_LE(std::abs(best["result"]["omega_final"].get<double>()), 0.05 + 1e-6);
+  EXPECT_EQ(best["result"]["status"], "ok");
+  EXPECT_EQ(best.at("jump_distance"), best["result"]["jump_distance"]);
+  for (const json& c : best.at("constraints")) EXPECT_TRUE(c.at("satisfied").get<bool>());
+  // omega_final falls with k: the constraint binds at one end of the allowed band.
+  const double k = best["parameters"]["k"];
+  EXPECT_GT(k, 1400);
+  EXPECT_LT(k, 1550);
+  EXPECT_EQ(j.at("starts").size(), 2u);
+  EXPECT_FALSE(j["starts"][0].at("nlopt_result").get<std::string>().empty());
+  // One history row per evaluation.
+  const std::string history = slurp(dir.file("history.csv"));
+  EXPECT_EQ(history.rfind("start,evaluation,k,jump_distance,omega_final,nlopt_objective,status,message\n", 0), 0u);
+  EXPECT_EQ(std::count(history.begin(), history.end(), '\n'), j.at("evaluations").get<long>() + 1);
+}
+
+TEST(OptimCli, CalibrationRecoversKnownParametersFromAPerturbedStart) {
+  // Targets generated with known values (EPJ stiffness 1700 N/m, drive spring 0.27 N m/rad),
+  // with and without the EPJ; the fit starts from 1400 and 0.22.
+  const std::vector<Override> truth{{"/epj/stiffness", 1700.0}, {"/torsion_springs/0/stiffness", 0.27}};
+  json doc = test::prototype_document();
+  for (const Override& o : truth) apply_override(doc, o, "prototype.json");
+  const Result on = simulate(load_model(doc, "p")), off = simulate(load_model(test::with(doc, "/epj/enabled", false), "p"));
+  ASSERT_EQ(on.status, Status::ok);
+  ASSERT_EQ(off.status, Status::ok);
+  TempDir dir;
+  const std::string study = write_study(
+      dir,
+      {{"mode", "calibrate"},
+       {"parameters", json::array({{{"name", "k"}, {"param", "/epj/stiffness"}, {"bounds", {1000, 2500}}, {"start", 1400}},
+                                   {{"name", "drive"}, {"param", "/torsion_springs/0/stiffness"}, {"bounds", {0.15, 0.4}}, {"start", 0.22}}})},
+       {"cases", json::array({{{"name", "on"}}, {{"name", "off"}, {"set", {{"/epj/enabled", false}}}}})},
+       {"targets", json::array({{{"case", "on"}, {"output", "omega_final"}, {"value", on.omega_final}},
+                                {{"case", "on"}, {"output", "jump_height"}, {"value", on.jump_height}, {"weight", 100}},
+                                {{"case", "off"}, {"output", "jump_distance"}, {"value", off.jump_distance}, {"weight", 100}}})},
+       {"stop", {{"maxeval", 150}, {"xtol_rel", 1e-9}}}},
+      {{"csv", dir.file("history.csv")}, {"model", dir.file("fitted.json")}});
+  const auto r = run_cli({"optimize", study});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_NEAR(j["fitted"]["k"].get<double>(), 1700, 0.5);
+  EXPECT_NEAR(j["fitted"]["drive"].get<double>(), 0.27, 1e-4);
+  EXPECT_LT(j.at("objective").get<double>(), 1e-8);
+  ASSERT_EQ(j.at("residuals").size(), 3u);
+  EXPECT_EQ(j["residuals"][2]["case"], "off");
+  EXPECT_LT(std::abs(j["residuals"][0]["residual"].get<double>()), 1e-4);
+  // The fitted model is a model file that jumpsim run accepts, with the fitted values.
+  const auto run = run_cli({"run", dir.file("fitted.json"), "--json"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NEAR(json::parse(run.out).at("omega_final").get<double>(), on.omega_final, 1e-3);
+  EXPECT_EQ(json::parse(slurp(dir.file("fitted.json")))["epj"]["enabled"], true);
+}
+
+TEST(OptimCli, BadStudiesExitTwoWithOneLine) {
+  TempDir dir;
+  const std::string study = write_study(dir, {{"mode", "zero_crossing"}, {"param", "/epj/stiffness"}, {"bounds", {2000, 1000}},
+                                              {"output", "omega_final"}});
+  const auto r = run_cli({"optimize", study});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.err, study + ": /optimize/bounds: inverted bounds: lo > hi\n");
+  EXPECT_TRUE(r.out.empty());
+  const auto threads = run_cli({"optimize", study, "--threads", "0"});
+  EXPECT_EQ(threads.exit_code, 2);
+  EXPECT_NE(threads.err.find("--threads: must be at least 1"), std::string::npos);
+  const auto missing = run_cli({"optimize", dir.file("nope.json")});
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_EQ(std::count(missing.err.begin(), missing.err.end(), '\n'), 1);
+}
+
+TEST(OptimEvaluate, BatchInOrderWithStatusesAndSameForAnyThreads) {
+  const json doc = test::prototype_document();
+  const sweep::PointEvaluator ev(doc, "prototype.json");
+  const std::vector<sweep::PointValues> points{
+      {{"/epj/stiffness", 1200.0}}, {{"/epj/stiffness", -5.0}}, {{"/epj/stiffness", 1800.0}}, {{"/epj/stiffness", 3500.0}}};
+  const auto one = ev.evaluate(points, 1), two = ev.evaluate(points, 2);
+  ASSERT_EQ(one.size(), 4u);
+  EXPECT_EQ(one[0].status, "ok");
+  EXPECT_EQ(one[1].status, sweep::kInvalidModel);
+  EXPECT_FALSE(one[1].simulated);
+  EXPECT_NE(one[1].message.find("/epj/stiffness"), std::string::npos);
+  EXPECT_EQ(one[3].status, "no_relock");
+  EXPECT_GT(one[0].result.omega_final, one[2].result.omega_final);  // omega_final falls with k
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(one[i].status, two[i].status);
+    EXPECT_EQ(format_number(one[i].result.omega_final), format_number(two[i].result.omega_final));
+  }
+  // The same as loading and simulating that model directly.
+  EXPECT_EQ(one[2].result.omega_final, omega_final_at({{"/epj/stiffness", 1800.0}}));
+}
+
+TEST(OptimEvaluate, AThrowingSimulationIsAnInternalErrorResult) {
+  const sweep::PointEvaluator ev(test::prototype_document(), "prototype.json", [](const Model&) -> Result { throw std::runtime_error("bug"); });
+  const sweep::PointResult r = ev.evaluate(sweep::PointValues{});
+  EXPECT_EQ(r.status, sweep::kInternalError);
+  EXPECT_EQ(r.message, "bug");
+}
+
+TEST(OptimEvaluate, DriverTurnsSimulatorFailuresIntoPenaltiesNotCrashes) {
+  // Every simulation throws (a stubbed simulator): the design search reports failures and a
+  // forced stop, with no design, instead of crashing.
+  TempDir dir;
+  const std::string path = write_study(dir,
+                                       {{"mode", "minimize"},
+                                        {"objective", "jump_height"},
+                                        {"parameters", json::array({{{"param", "/epj/stiffness"}, {"bounds", {1000, 2000}}}})},
+                                        {"failures", {{"max_consecutive", 3}}}},
+                                       {{"csv", dir.file("h.csv")}});
+  const optim::OptimizeStudy study = optim::load_optimize_study(path);
+  optim::RunSettings settings;
+  settings.simulate = [](const Model&) -> Result { throw std::runtime_error("stub"); };
+  const json j = optim::run_optimize_study(study, settings);
+  EXPECT_TRUE(j.at("best").is_null());
+  EXPECT_EQ(j.at("failed_evaluations"), 3);
+  EXPECT_NE(j["starts"][0]["nlopt_result"].get<std::string>().find("3 simulations in a row failed (last: internal_error"), std::string::npos);
+  EXPECT_NE(slurp(dir.file("h.csv")).find(",internal_error,stub\n"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace jumpsim
