@@ -7,11 +7,12 @@
 //                               stored result: point values, model document, load_model,
 //                               row formatting, reorder window, CSV writing
 //   BM_LoadModel                load_model alone on the study's point documents
-//   BM_Simulate/fresh           a fresh Workspace per point + simulate (what the engine does)
-//   BM_Simulate/reused          one Workspace per model, reused (the floor without the per-point
-//                               Workspace and CVODE set-up)
-// Engine overhead per point = BM_EngineOverhead + (fresh - reused); its share of a simulation
-// is that over BM_Simulate/reused, all per point.
+//   BM_Simulate/fresh           a fresh Workspace (and CVODE memory) per point + simulate
+//   BM_Simulate/rebound         sweep::simulate_point: the thread's workspace rebound to each
+//                               point's model (what the engine does)
+//   BM_Simulate/reused          one Workspace per model, reused (the floor: no per-point set-up)
+// Engine overhead per point = BM_EngineOverhead + (rebound - reused); its share of a
+// simulation is that over BM_Simulate/reused, all per point.
 #include "core/load.hpp"
 #include "core/simulate.hpp"
 #include "sweep/engine.hpp"
@@ -101,7 +102,9 @@ void BM_LoadModel(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 
-void BM_Simulate(benchmark::State& state, bool fresh) {
+enum class WorkspaceUse { fresh, rebound, reused };
+
+void BM_Simulate(benchmark::State& state, WorkspaceUse use) {
   const Fixture& f = fixture();
   std::vector<jumpsim::Model> models;
   for (const json& d : f.documents) models.push_back(jumpsim::load_model(d, "prototype.json"));
@@ -109,8 +112,15 @@ void BM_Simulate(benchmark::State& state, bool fresh) {
   for (const jumpsim::Model& m : models) workspaces.push_back(std::make_unique<jumpsim::Workspace>(m));
   std::size_t i = 0;
   for (auto _ : state) {
-    if (fresh) benchmark::DoNotOptimize(sw::simulate_point(models[i]).omega_final);
-    else benchmark::DoNotOptimize(jumpsim::simulate(models[i], *workspaces[i]).omega_final);
+    switch (use) {
+      case WorkspaceUse::fresh: {
+        jumpsim::Workspace ws(models[i]);
+        benchmark::DoNotOptimize(jumpsim::simulate(models[i], ws).omega_final);
+        break;
+      }
+      case WorkspaceUse::rebound: benchmark::DoNotOptimize(sw::simulate_point(models[i]).omega_final); break;
+      case WorkspaceUse::reused: benchmark::DoNotOptimize(jumpsim::simulate(models[i], *workspaces[i]).omega_final); break;
+    }
     i = (i + 1) % models.size();
   }
   state.SetItemsProcessed(state.iterations());
@@ -121,6 +131,7 @@ void BM_Simulate(benchmark::State& state, bool fresh) {
 BENCHMARK(BM_Throughput)->ArgName("threads")->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_EngineOverhead)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LoadModel)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_Simulate, fresh, true)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
-BENCHMARK_CAPTURE(BM_Simulate, reused, false)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
+BENCHMARK_CAPTURE(BM_Simulate, fresh, WorkspaceUse::fresh)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
+BENCHMARK_CAPTURE(BM_Simulate, rebound, WorkspaceUse::rebound)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
+BENCHMARK_CAPTURE(BM_Simulate, reused, WorkspaceUse::reused)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
 BENCHMARK_MAIN();

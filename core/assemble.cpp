@@ -66,14 +66,15 @@ Eigen::VectorXd assemble_initial_pose(const Model& m) {
     if (m.bodies[b].has_initial_angle) pitched.push_back(static_cast<int>(b));
   const int n = m.dof_coordinates();
   const int rows = layout.rows + static_cast<int>(driven.size() + pitched.size());
-  const std::string hint =
-      " (closures: joints, couplings, shut EPJ, pinned foot and " + std::to_string(m.initial_contacts.size()) +
+  auto hint = [&] {
+    return " (closures: joints, couplings, shut EPJ, pinned foot and " + std::to_string(m.initial_contacts.size()) +
       " initial contact(s); plus " + std::to_string(driven.size()) + " joint angle(s) and " +
       std::to_string(pitched.size()) + " body angle(s))";
+  };
   if (rows != n)
     throw InputError(m.source, "/joints",
                      "initial pose cannot be assembled: " + std::to_string(rows) + " conditions for " + std::to_string(n) +
-                         " coordinates" + hint + "; give " + (rows < n ? "more" : "fewer") + " joint angles or initial contacts");
+                         " coordinates" + hint() + "; give " + (rows < n ? "more" : "fewer") + " joint angles or initial contacts");
 
   ConstraintEval ce;
   ce.J.resize(layout.rows, n);
@@ -106,13 +107,19 @@ Eigen::VectorXd assemble_initial_pose(const Model& m) {
   };
 
   double res = residual(q);
+  Eigen::PartialPivLU<Eigen::MatrixXd> lu(n);
   for (int it = 0; it < 50 && res > 1e-13; ++it) {
-    Eigen::FullPivLU<Eigen::MatrixXd> lu(Jr);
-    lu.setThreshold(1e-10);
-    if (lu.rank() < n)
-      throw InputError(m.source, "/joints",
-                       "initial pose cannot be assembled: the conditions are dependent (" +
-                           std::to_string(n - lu.rank()) + " degree(s) of freedom left undetermined)" + hint);
+    if (it == 0) {
+      // Dependent conditions are a property of the model, not of the iterate: the rank at the
+      // start tells; a singular Jacobian met later ends in a residual that does not fall.
+      Eigen::FullPivLU<Eigen::MatrixXd> rank_check(Jr);
+      rank_check.setThreshold(1e-10);
+      if (rank_check.rank() < n)
+        throw InputError(m.source, "/joints",
+                         "initial pose cannot be assembled: the conditions are dependent (" +
+                             std::to_string(n - rank_check.rank()) + " degree(s) of freedom left undetermined)" + hint());
+    }
+    lu.compute(Jr);
     const Eigen::VectorXd step = lu.solve(r);
     double t = 1.0;  // backtracking keeps Newton from jumping to a far branch
     for (int ls = 0; ls < 30; ++ls, t *= 0.5) {
@@ -127,7 +134,7 @@ Eigen::VectorXd assemble_initial_pose(const Model& m) {
   }
   if (!(res <= 1e-10))
     throw InputError(m.source, "/joints",
-                     "initial pose cannot be assembled: closure residual " + std::to_string(res) + " after Newton" + hint);
+                     "initial pose cannot be assembled: closure residual " + std::to_string(res) + " after Newton" + hint());
 
   for (std::size_t k = 0; k < m.contacts.size(); ++k) {
     const double y = world_point(q, m.contacts[k].body, m.contacts[k].local).y();

@@ -32,6 +32,7 @@ struct Integrator {
   bool initialized = false;
   std::vector<int> roots;
   int n = 0;
+  bool bdf = false;
   double proj_tol = 1e-12;
   struct Workspace* ws = nullptr;
   HybridState* hybrid = nullptr;  // of the run in progress, for the guards
@@ -45,5 +46,8 @@ struct Integrator {
     if (ctx) SUNContext_Free(&ctx);
   }
 };
+
+// Whether `integrator` (made for another model) can serve `model` as it is.
+bool integrator_fits(const Integrator& integrator, const Model& model);
 
 }  // namespace jumpsim

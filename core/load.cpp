@@ -4,6 +4,7 @@
 #include "forces.hpp"
 #include "kinematics.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -127,13 +128,14 @@ class ObjectReader {
   bool has(const std::string& key) const { return j_.contains(key); }
 
   const json& raw(const std::string& key) {
-    used_.insert(key);
-    if (!j_.contains(key)) fail(key, "missing required value");
-    return j_.at(key);
+    const json* v = optional(key);
+    if (!v) fail(key, "missing required value");
+    return *v;
   }
   const json* optional(const std::string& key) {
-    used_.insert(key);
-    return j_.contains(key) ? &j_.at(key) : nullptr;
+    use(key);
+    const auto it = j_.find(key);
+    return it == j_.end() ? nullptr : &*it;
   }
 
   double number(const std::string& key) { return check_number(raw(key), key); }
@@ -168,12 +170,12 @@ class ObjectReader {
     return v.get<std::string>();
   }
   std::string string(const std::string& key, const std::string& fallback) {
-    return has(key) ? string(key) : (used_.insert(key), fallback);
+    return has(key) ? string(key) : (use(key), fallback);
   }
-  Vec2 vec2(const std::string& key) { return check_vec2(raw(key), at(key)); }
+  Vec2 vec2(const std::string& key) { return check_vec2(raw(key), [&] { return at(key); }); }
   Vec2 vec2(const std::string& key, const Vec2& fallback) {
     const json* v = optional(key);
-    return v ? check_vec2(*v, at(key)) : fallback;
+    return v ? check_vec2(*v, [&] { return at(key); }) : fallback;
   }
   const json& array(const std::string& key, bool required = true) {
     static const json empty = json::array();
@@ -183,17 +185,19 @@ class ObjectReader {
     return *v;
   }
 
-  Vec2 check_vec2(const json& v, const std::string& pointer) const {
+  // pointer() names the value in an error; it is only called when there is one.
+  template <class Pointer>
+  Vec2 check_vec2(const json& v, Pointer&& pointer) const {
     if (!v.is_array() || v.size() != 2 || !v[0].is_number() || !v[1].is_number())
-      throw InputError(file_, pointer, "expected [x, y] (two numbers)");
+      throw InputError(file_, pointer(), "expected [x, y] (two numbers)");
     const Vec2 p(v[0].get<double>(), v[1].get<double>());
-    if (!std::isfinite(p.x()) || !std::isfinite(p.y())) throw InputError(file_, pointer, "must be finite");
+    if (!std::isfinite(p.x()) || !std::isfinite(p.y())) throw InputError(file_, pointer(), "must be finite");
     return p;
   }
 
   void finish() const {
     for (const auto& [key, value] : j_.items())
-      if (!used_.count(key)) fail(key, "unknown key");
+      if (std::find(used_.begin(), used_.end(), key) == used_.end()) fail(key, "unknown key");
   }
 
  private:
@@ -206,10 +210,14 @@ class ObjectReader {
     return d;
   }
 
+  void use(const std::string& key) {
+    if (std::find(used_.begin(), used_.end(), key) == used_.end()) used_.push_back(key);
+  }
+
   const json& j_;
   std::string pointer_;
   const std::string& file_;
-  std::set<std::string> used_;
+  std::vector<std::string> used_;  // a handful of short keys: a linear search beats a set
 };
 
 std::string index_pointer(const std::string& base, std::size_t i) { return base + "/" + std::to_string(i); }
@@ -221,7 +229,6 @@ class ModelBuilder {
   Model build() {
     ObjectReader root(doc_, "", file_);
     model_.source = file_;
-    model_.document = doc_;
     root.string("name", "");
     root.string("description", "");
     model_.gravity = root.non_negative("gravity", 9.81);
@@ -263,26 +270,31 @@ class ModelBuilder {
         if (p.name == v.get<std::string>()) return p.local;
       r.fail(key, "body '" + b.name + "' has no point named '" + v.get<std::string>() + "'");
     }
-    return r.check_vec2(v, r.at(key));
+    return r.check_vec2(v, [&] { return r.at(key); });
   }
   // "body.point" -> a point relative to that body's CoM.
-  BodyPoint body_point(ObjectReader& r, const std::string& key) { return body_point_at(r.raw(key), r.at(key)); }
-  BodyPoint body_point_at(const json& v, const std::string& pointer) {
-    if (!v.is_string()) throw InputError(file_, pointer, "expected \"body.point\", got " + type_name(v));
-    const std::string ref = v.get<std::string>();
+  BodyPoint body_point(ObjectReader& r, const std::string& key) {
+    return body_point_at(r.raw(key), [&] { return r.at(key); });
+  }
+  // pointer() names the value in an error; it is only called when there is one.
+  template <class Pointer>
+  BodyPoint body_point_at(const json& v, Pointer&& pointer) {
+    if (!v.is_string()) throw InputError(file_, pointer(), "expected \"body.point\", got " + type_name(v));
+    const std::string& ref = v.get_ref<const std::string&>();
     const auto dot = ref.find('.');
-    if (dot == std::string::npos) throw InputError(file_, pointer, "expected \"body.point\", got '" + ref + "'");
+    if (dot == std::string::npos) throw InputError(file_, pointer(), "expected \"body.point\", got '" + ref + "'");
+    const std::string_view body_name = std::string_view(ref).substr(0, dot), point_name = std::string_view(ref).substr(dot + 1);
     BodyPoint bp;
     bp.name = ref;
-    bp.body = model_.body_index(ref.substr(0, dot));
-    if (bp.body < 0) throw InputError(file_, pointer, "no body named '" + ref.substr(0, dot) + "'");
+    bp.body = model_.body_index(std::string(body_name));
+    if (bp.body < 0) throw InputError(file_, pointer(), "no body named '" + std::string(body_name) + "'");
     const Body& b = model_.bodies[bp.body];
     for (const auto& p : b.points)
-      if (p.name == ref.substr(dot + 1)) {
+      if (p.name == point_name) {
         bp.local = p.local - b.com;
         return bp;
       }
-    throw InputError(file_, pointer, "body '" + b.name + "' has no point named '" + ref.substr(dot + 1) + "'");
+    throw InputError(file_, pointer(), "body '" + b.name + "' has no point named '" + std::string(point_name) + "'");
   }
   Vec2 rel(int body, const Vec2& p) const { return p - model_.bodies[body].com; }
 
@@ -314,7 +326,7 @@ class ModelBuilder {
       }
       const json& outline = r.array("outline", false);
       for (std::size_t k = 0; k < outline.size(); ++k)
-        b.outline.push_back(r.check_vec2(outline[k], index_pointer(r.at("outline"), k)));
+        b.outline.push_back(r.check_vec2(outline[k], [&] { return index_pointer(r.at("outline"), k); }));
       r.finish();
       model_.bodies.push_back(std::move(b));
     }
@@ -479,7 +491,7 @@ class ModelBuilder {
     const json& initial = r.array("initial_contacts", false);
     for (std::size_t i = 0; i < initial.size(); ++i) {
       const std::string at = index_pointer(r.at("initial_contacts"), i);
-      const int c = add_contact(body_point_at(initial[i], at));
+      const int c = add_contact(body_point_at(initial[i], [&] { return at; }));
       if (c < 0) throw InputError(file_, at, "the foot is always on the ground at t = 0; list other points here");
       for (int other : model_.initial_contacts)
         if (other == c) throw InputError(file_, at, "listed twice");

@@ -12,7 +12,6 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <nlohmann/json.hpp>
 
 #include <string>
 #include <vector>
@@ -164,7 +163,6 @@ struct Model {
   SolverSettings solver;
   OutputSettings outputs;
   Eigen::VectorXd initial_q;  // assembled pose at t = 0 (assemble.hpp), robot at rest
-  nlohmann::json document;  // the resolved model (after overrides), for manifests
 
   bool has_epj() const { return epj_joint >= 0; }
   int dof_coordinates() const { return 3 * static_cast<int>(bodies.size()); }

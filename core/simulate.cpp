@@ -102,6 +102,7 @@ void create_integrator(Workspace& ws, const Model& m) {
   if (!I.y || !I.atol) throw std::runtime_error("N_VNew_Serial failed");
   N_VConst(0.0, I.y);
   const bool bdf = m.solver.method == IntegrationMethod::bdf;
+  I.bdf = bdf;
   I.mem = CVodeCreate(bdf ? CV_BDF : CV_ADAMS, I.ctx);
   if (!I.mem) throw std::runtime_error("CVodeCreate failed");
   check(CVodeInit(I.mem, rhs, 0.0, I.y), "CVodeInit");
@@ -119,6 +120,15 @@ void create_integrator(Workspace& ws, const Model& m) {
   check(CVodeSetNoInactiveRootWarn(I.mem), "CVodeSetNoInactiveRootWarn");
   ws.integrator = std::move(integ);
 }
+
+}  // namespace
+
+bool integrator_fits(const Integrator& I, const Model& m) {
+  return I.n == 2 * m.dof_coordinates() + 1 && static_cast<int>(I.roots.size()) == guard_table(m).count &&
+         I.bdf == (m.solver.method == IntegrationMethod::bdf);
+}
+
+namespace {
 
 void configure(Integrator& I, const Model& m, double scale) {
   const SolverSettings& s = m.solver;

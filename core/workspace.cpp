@@ -4,7 +4,12 @@
 
 namespace jumpsim {
 
-Workspace::Workspace(const Model& m) : model(&m), n(m.dof_coordinates()) {
+Workspace::Workspace(const Model& m) : model(nullptr), n(0) { bind(m); }
+
+void Workspace::bind(const Model& m) {
+  if (integrator && !integrator_fits(*integrator, m)) integrator.reset();
+  model = &m;
+  n = m.dof_coordinates();
   inv_mass.resize(n);
   for (std::size_t b = 0; b < m.bodies.size(); ++b) {
     inv_mass[3 * b] = inv_mass[3 * b + 1] = 1.0 / m.bodies[b].mass;

@@ -23,6 +23,11 @@ struct Workspace {
   Workspace(const Workspace&) = delete;
   Workspace& operator=(const Workspace&) = delete;
 
+  // Makes the workspace serve another model (the next point of a sweep). The CVODE memory is
+  // kept when the new model needs the same one (coordinates, guards, method), so that a
+  // sweep creates it once per thread, not once per point.
+  void bind(const Model& model);
+
   // Switches the constraint set and resizes the row-dependent buffers (allocates).
   void set_mode(const Mode& mode);
 

@@ -25,8 +25,12 @@ namespace jumpsim::sweep {
 namespace fs = std::filesystem;
 
 Result simulate_point(const Model& model) {
-  Workspace ws(model);
-  return simulate(model, ws);
+  // Scratch only: simulate() re-initialises everything a run reads, so a reused workspace
+  // gives the same bits as a fresh one (tests/test_workspace.cpp checks it).
+  thread_local std::unique_ptr<Workspace> ws;
+  if (ws) ws->bind(model);
+  else ws = std::make_unique<Workspace>(model);
+  return simulate(model, *ws);
 }
 
 std::string shard_csv_path(const std::string& csv, const Shard& shard) {

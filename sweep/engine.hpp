@@ -30,9 +30,10 @@ namespace jumpsim::sweep {
 
 struct Study;
 
-// What computes a point's result from its model. The default, simulate_point, makes a fresh
-// Workspace for the point's model (a Workspace is bound to one Model, and every point has its
-// own) and runs jumpsim::simulate. Benchmarks substitute a stub to time the engine alone.
+// What computes a point's result from its model. The default, simulate_point, runs
+// jumpsim::simulate in a workspace kept per thread and rebound to each point's model
+// (Workspace::bind keeps the CVODE memory), so a point costs no set-up. Benchmarks
+// substitute a stub to time the engine alone.
 using SimulateFn = std::function<Result(const Model&)>;
 Result simulate_point(const Model& model);
 

@@ -362,7 +362,6 @@ TEST(Override, LoadModelFileAppliesThemInOrder) {
                                          parse_override("/epj/enabled=false", path)});
   EXPECT_EQ(m.epj.stiffness, 1234.0);
   EXPECT_FALSE(m.epj.enabled);
-  EXPECT_EQ(m.document["epj"]["stiffness"], json(1234));
 }
 
 TEST(Override, BadValuesAreReportedAgainstTheFile) {
