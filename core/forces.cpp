@@ -41,7 +41,7 @@ Vec2 epj_point_d(const Model& m) {
 Vec2 epj_point_c(const Model& m) {
   const Epj& e = m.epj;
   const double angle_c = e.d_angle + e.sense * e.phi0;
-  return e.l_oc * Vec2(std::cos(angle_c), std::sin(angle_c)) - m.bodies[e.module].com;
+  return e.module_joint_point() + e.l_oc * Vec2(std::cos(angle_c), std::sin(angle_c)) - m.bodies[e.module].com;
 }
 
 double epj_phi(const Model& m, const Eigen::VectorXd& q) {

@@ -381,6 +381,10 @@ class ModelBuilder {
     else if (opens == "clockwise") e.sense = -1;
     else r.fail("opens", "expected \"counterclockwise\" or \"clockwise\", got '" + opens + "'");
     if (!(e.phi0 > 0 && e.phi0 < M_PI)) r.fail("phi0", "must lie in (0, pi): the angle between OC and OD");
+    if (r.has("module_origin")) {
+      e.has_module_origin = true;
+      e.module_origin = r.vec2("module_origin");
+    }
     ObjectReader t(r.raw("release"), "/epj/release", file_);
     if (t.has("time") == t.has("joint")) t.fail("", "give either \"joint\" and \"angle\", or \"time\"");
     if (t.has("time")) {
@@ -396,7 +400,7 @@ class ModelBuilder {
     j.parent = e.body;
     j.child = e.module;
     j.parent_point = rel(e.body, e.joint_point());
-    j.child_point = rel(e.module, Vec2::Zero());
+    j.child_point = rel(e.module, e.module_joint_point());
     j.has_initial_angle = true;  // shut: module frame aligned with the body frame
     j.initial_angle = 0.0;
     model_.epj_joint = static_cast<int>(model_.joints.size());

@@ -105,6 +105,11 @@ struct ReleaseTrigger {
 // growing, which stretches the spring: the module turning counter-clockwise relative to the
 // body for sense = +1 (the paper's M_A on the leg), clockwise for sense = -1; phi0 is a
 // one-sided stop and the switch relocks when phi returns to it.
+// By default the module's frame origin is O, so moving O moves the whole module with it.
+// With module_origin given, the module's frame origin sits at that fixed point of the body
+// frame (while shut) and O is only the axis: moving O moves the pivot (and the spring's C
+// and D, which are placed relative to O) but no mass, so the rigid robot does not change;
+// this is what moving the revolute joint's frames does in a CAD-derived multibody model.
 struct Epj {
   bool enabled = true;
   int body = -1, module = -1;
@@ -117,8 +122,12 @@ struct Epj {
   double phi0 = 0;                  // rad
   double sense = +1;                // +1: opens counter-clockwise (module relative to body), -1: clockwise
   ReleaseTrigger release;
+  bool has_module_origin = false;   // false: the module's frame origin is O
+  Vec2 module_origin = Vec2::Zero();  // m, body frame: the module's frame origin while shut
 
   Vec2 joint_point() const { return {joint_x, joint_y}; }
+  // O in the module's own frame (its frame is aligned with the body's while shut).
+  Vec2 module_joint_point() const { return has_module_origin ? Vec2(joint_point() - module_origin) : Vec2(Vec2::Zero()); }
 };
 
 // adams: CVODE's variable-order (up to 12) Adams-Moulton, the default; the equations are not
