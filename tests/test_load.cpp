@@ -287,6 +287,18 @@ TEST(Load, UnknownBodyName) {
   EXPECT_TRUE(rejects(with(doc, "/ground/initial_contacts/0", "head.nose"), "/ground/initial_contacts/0", "no body named 'head'"));
 }
 
+TEST(Load, EpjModuleOriginIsAPointOfTheBodyFrame) {
+  const json doc = prototype_document();
+  EXPECT_TRUE(rejects(with(doc, "/epj/module_origin", 0.05), "/epj/module_origin", "expected [x, y]"));
+  EXPECT_TRUE(rejects(with(doc, "/epj/module_origin", json::array({0.05})), "/epj/module_origin", "expected [x, y]"));
+  const Model m = model_from(with(doc, "/epj/module_origin", json::array({0.04, 0.003})), kFile);
+  EXPECT_TRUE(m.epj.has_module_origin);
+  EXPECT_EQ(m.epj.module_origin, Vec2(0.04, 0.003));
+  // O seen from the module's frame, which sits at module_origin while shut.
+  EXPECT_TRUE(m.epj.module_joint_point().isApprox(m.epj.joint_point() - Vec2(0.04, 0.003)));
+  EXPECT_FALSE(model_from(doc, kFile).epj.has_module_origin);
+}
+
 TEST(Load, UnknownJointName) {
   const json doc = prototype_document();
   EXPECT_TRUE(rejects(with(doc, "/couplings/0/driver", "ankle"), "/couplings/0/driver", "no joint named 'ankle'"));

@@ -821,5 +821,68 @@ INSTANTIATE_TEST_SUITE_P(Variants, Prototype,
                                            "epj_disabled_high_friction"),
                          [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
 
+
+// ---------------------------------------------------------------------------------------------
+// epj.module_origin: O is only the axis. Moving it moves no mass, so the rigid robot (EPJ
+// off) jumps the same whatever the joint position; without module_origin the whole module
+// moves with O and the rigid robot changes.
+
+namespace module_origin {
+
+Result run(json doc) { return simulate(model_from(doc)); }
+
+json at_joint(json doc, double joint_x, double joint_y) {
+  doc["epj"]["joint_x"] = joint_x;
+  doc["epj"]["joint_y"] = joint_y;
+  return doc;
+}
+
+TEST(ModuleOrigin, AtTheJointItIsTheDefault) {
+  json doc = test::prototype_document();
+  const Result plain = run(doc);
+  doc["epj"]["module_origin"] = {doc["epj"]["joint_x"], doc["epj"]["joint_y"]};
+  const Result same = run(doc);
+  EXPECT_EQ(plain.omega_final, same.omega_final);
+  EXPECT_EQ(plain.jump_height, same.jump_height);
+  EXPECT_EQ(plain.steps, same.steps);
+}
+
+TEST(ModuleOrigin, MovingTheJointLeavesTheRigidRobotAlone) {
+  json doc = test::prototype_document();
+  const double x0 = doc["epj"]["joint_x"], y0 = doc["epj"]["joint_y"];
+  doc["epj"]["enabled"] = false;
+  const Result moving_module_base = run(doc);
+  const Result moving_module = run(at_joint(doc, x0 - 0.005, y0 + 0.002));
+  ASSERT_EQ(moving_module_base.status, Status::ok) << moving_module_base.message;
+  // Without module_origin the module, leg and foot move with O: another robot.
+  EXPECT_GT(std::abs(moving_module.omega_final - moving_module_base.omega_final), 1e-3);
+
+  doc["epj"]["module_origin"] = {x0, y0};
+  const Result base = run(doc);
+  ASSERT_EQ(base.status, Status::ok) << base.message;
+  for (const auto& [dx, dy] : std::vector<std::pair<double, double>>{{-0.005, 0.0}, {0.004, 0.002}, {0.0, -0.003}}) {
+    const Result moved = run(at_joint(doc, x0 + dx, y0 + dy));
+    ASSERT_EQ(moved.status, Status::ok) << moved.message;
+    // The same rigid robot; only the welded joint's rows differ, so the results agree to the
+    // integration tolerance.
+    EXPECT_NEAR(moved.omega_final, base.omega_final, 1e-7) << dx << ", " << dy;
+    EXPECT_NEAR(moved.jump_height, base.jump_height, 1e-9) << dx << ", " << dy;
+    EXPECT_NEAR(moved.jump_distance, base.jump_distance, 1e-8) << dx << ", " << dy;
+  }
+}
+
+TEST(ModuleOrigin, MovingTheJointChangesWhatTheEpjDoes) {
+  json doc = test::prototype_document();
+  const double x0 = doc["epj"]["joint_x"], y0 = doc["epj"]["joint_y"];
+  doc["epj"]["module_origin"] = {x0, y0};
+  const Result base = run(doc);
+  const Result moved = run(at_joint(doc, x0 - 0.004, y0));
+  ASSERT_EQ(base.status, Status::ok) << base.message;
+  ASSERT_TRUE(std::isfinite(moved.omega_final)) << moved.message;
+  EXPECT_GT(std::abs(moved.omega_final - base.omega_final), 1e-3);
+}
+
+}  // namespace module_origin
+
 }  // namespace
 }  // namespace jumpsim
