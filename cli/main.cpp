@@ -5,7 +5,7 @@
 #include "core/outputs.hpp"
 #include "core/simulate.hpp"
 #include "optim/drivers.hpp"
-#include "optim/nlopt_checked.hpp"
+#include "optim/report.hpp"
 #include "optim/study.hpp"
 #include "sweep/engine.hpp"
 #include "sweep/interrupt.hpp"
@@ -141,11 +141,7 @@ int optimize_command(const OptimizeArgs& a, bool threads_given) {
   result["wall_time_s"] = wall;
   const std::string text = result.dump(2) + "\n";
   if (a.out.empty()) std::cout << text;
-  else {
-    std::ofstream out(a.out);
-    out << text;
-    if (!out.flush()) throw jumpsim::InputError(a.out, "", "cannot write the result");
-  }
+  else op::write_file(a.out, text);
   char figures[200];
   std::snprintf(figures, sizeof figures, "%ld simulations in %.2f s", result.value("simulations", 0L), wall);
   std::string summary = figures;

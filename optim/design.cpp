@@ -93,9 +93,7 @@ json run_design(const OptimizeStudy& study, const RunSettings& settings) {
   }
   b["constraints"] = checks;
   if (r.simulated) {
-    json document = study.model_document;
-    for (const Override& o : values_of(s, best.x)) document[json::json_pointer(o.pointer)] = o.value;
-    b["result"] = result_to_json(sweep::point_model(document, study.model_file), r.result);
+    b["result"] = result_to_json(sweep::point_model(study.model_document, values_of(s, best.x), study.model_file), r.result);
   } else {
     b["result"] = {{"status", r.status}, {"message", r.message}};
   }

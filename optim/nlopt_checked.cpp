@@ -154,7 +154,9 @@ double Optimizer::objective_trampoline(unsigned, const double* x, double*, void*
     return self->evaluate_at(x);
   } catch (...) {
     if (!self->error_) self->error_ = std::current_exception();
-    nlopt_force_stop(self->opt_);
+    // Nothing can be thrown through NLopt's C code: a failing force stop only leaves the
+    // stored error to be rethrown when nlopt_optimize returns.
+    (void)nlopt_force_stop(self->opt_);
     return 0.0;
   }
 }
@@ -167,11 +169,11 @@ void Optimizer::constraints_trampoline(unsigned m, double* result, unsigned, con
   } catch (...) {
     if (!self->error_) self->error_ = std::current_exception();
     std::fill(result, result + m, 0.0);
-    nlopt_force_stop(self->opt_);
+    (void)nlopt_force_stop(self->opt_);  // as above
   }
 }
 
-void Optimizer::stop_now() { nlopt_force_stop(opt_); }
+void Optimizer::stop_now() { check(nlopt_force_stop(opt_), "nlopt_force_stop", opt_); }
 
 Outcome Optimizer::optimize(std::vector<double> x) {
   if (!f_) throw NloptError("Optimizer::optimize: no problem set");

@@ -125,6 +125,85 @@ Root exact_root(const Sample& z, const Evidence& ev, const Sample& a, const Samp
 
 }  // namespace
 
+namespace {
+
+// One NLopt run on f^2 inside [lo, hi] (its bounds).
+struct Round {
+  std::vector<Sample> seen;  // the good points it evaluated
+  int simulations = 0, failed = 0;
+  bool stopped_by_failures = false;
+  nlopt_result code = NLOPT_FAILURE;
+};
+
+Round nlopt_round(const RootSettings& s, const Sample& lo, const Sample& hi, bool from_middle, int budget, const PointFn& point) {
+  Round round;
+  const double w = hi.x - lo.x, xtol = s.xtol();
+  // Start where the secant through the bracket's ends crosses zero (regula falsi), inside
+  // the bracket; a safeguard round starts from the middle.
+  double x0 = from_middle ? lo.x + 0.5 * w : lo.x + w * std::abs(lo.f) / (std::abs(lo.f) + std::abs(hi.f));
+  x0 = std::clamp(x0, lo.x + 0.01 * w, hi.x - 0.01 * w);
+  const double penalty = 4 * std::max(lo.f * lo.f, hi.f * hi.f);  // a failed point: worse than either end
+  Optimizer opt(s.algorithm, 1);
+  opt.set_bounds({lo.x}, {hi.x});
+  StopCriteria stop;
+  stop.xtol_abs = {xtol / 4};
+  // A safeguard round is short, so that the bracket at least halves every few simulations; a
+  // round from the secant estimate may use the whole budget.
+  stop.maxeval = std::min(budget, from_middle ? kSafeguardEvaluations : budget);
+  opt.set_stop(stop);
+  // BOBYQA needs the first trust region inside the bounds (radius <= width / 2).
+  opt.set_initial_step({std::clamp(std::min(w / 4, 4 * std::abs(x0 - (lo.x + 0.5 * w)) + w / 16), xtol / 4, 0.45 * w)});
+  int consecutive_failures = 0;
+  opt.set_problem(
+      [&](const std::vector<double>& x, std::vector<double>&) {
+        const Sample p = evaluate(point, x[0]);
+        ++round.simulations;
+        if (!p.ok()) {
+          ++round.failed;
+          if (++consecutive_failures >= s.max_consecutive_failures) {
+            round.stopped_by_failures = true;
+            opt.stop_now();
+          }
+          return penalty;
+        }
+        consecutive_failures = 0;
+        round.seen.push_back(p);
+        if (p.f == 0) opt.stop_now();  // exactly on the root: nothing left to refine
+        return p.f * p.f;
+      },
+      0, 0);
+  round.code = opt.optimize({x0}).code;
+  return round;
+}
+
+// The verdict on a refined sign change [lo, hi].
+Root classify(const RootSettings& s, const Evidence& ev, const Sample& lo, const Sample& hi, const Sample& a, const Sample& b) {
+  Root root;
+  root.bracket_lo = a.x;
+  root.bracket_hi = b.x;
+  root.refined_lo = lo.x;
+  root.refined_hi = hi.x;
+  root.output_lo = lo.f;
+  root.output_hi = hi.f;
+  if (is_jump(s, ev, lo, hi, a, b)) {
+    root.kind = RootKind::discontinuity;
+    root.value = 0.5 * (lo.x + hi.x);
+    root.output = NAN;
+    root.message = "f jumps from " + format_number(lo.f) + " to " + format_number(hi.f) + " between " + format_number(lo.x) + " and " +
+                   format_number(hi.x) + ": a change of sign without a root";
+  } else {
+    root.kind = RootKind::crossing;
+    const Sample& best = std::abs(lo.f) <= std::abs(hi.f) ? lo : hi;
+    root.value = best.x;
+    root.output = best.f;
+  }
+  return root;
+}
+
+void add_message(Root& r, const std::string& text) { r.message += (r.message.empty() ? "" : "; ") + text; }
+
+}  // namespace
+
 Refinement refine_bracket(const RootSettings& s, const Sample& a, const Sample& b, const PointFn& point) {
   Refinement out;
   const double xtol = s.xtol();
@@ -133,68 +212,34 @@ Refinement refine_bracket(const RootSettings& s, const Sample& a, const Sample& 
   ev.add(b);
   std::deque<Piece> todo{{a, b, false}};
   while (!todo.empty()) {
-    Piece piece = todo.front();
+    const Piece piece = todo.front();
     todo.pop_front();
     if (piece.exact) {
       out.roots.push_back(exact_root(piece.lo, ev, a, b));
       continue;
     }
     Sample lo = piece.lo, hi = piece.hi;
-    Root root;
-    root.bracket_lo = a.x;
-    root.bracket_hi = b.x;
+    int simulations = 0, failed = 0;
+    bool stopped_by_failures = false, from_middle = false;
+    std::string code;
     std::optional<Sample> zero;
-    bool stopped_by_failures = false;
-    double previous_width = hi.x - lo.x;
-    bool halve = false;  // the last round shrank the bracket by less than half: start from its middle
-    while (hi.x - lo.x > xtol && root.simulations < s.max_evaluations && !stopped_by_failures && !zero) {
-      const double w = hi.x - lo.x;
-      // Start NLopt where the secant through the bracket's ends crosses zero (regula falsi),
-      // inside the bracket; after a poor round (a jump, a curved f) from the middle.
-      double x0 = halve ? lo.x + 0.5 * w : lo.x + w * std::abs(lo.f) / (std::abs(lo.f) + std::abs(hi.f));
-      x0 = std::clamp(x0, lo.x + 0.01 * w, hi.x - 0.01 * w);
-      const double penalty = 4 * std::max(lo.f * lo.f, hi.f * hi.f);
-      Optimizer opt(s.algorithm, 1);
-      opt.set_bounds({lo.x}, {hi.x});
-      StopCriteria stop;
-      stop.xtol_abs = {xtol / 4};
-      // A round from the middle is a safeguard against a bracket that does not shrink (a
-      // jump, a strongly curved f): short, so that the bracket at least halves every few
-      // simulations; a round from the secant estimate may use the whole budget.
-      stop.maxeval = std::min(s.max_evaluations - root.simulations, halve ? kSafeguardEvaluations : s.max_evaluations);
-      opt.set_stop(stop);
-      // BOBYQA needs the first trust region inside the bounds (radius <= width / 2).
-      opt.set_initial_step({std::clamp(std::min(w / 4, 4 * std::abs(x0 - (lo.x + 0.5 * w)) + w / 16), xtol / 4, 0.45 * w)});
-      std::vector<Sample> seen;
-      int consecutive_failures = 0;
-      opt.set_problem(
-          [&](const std::vector<double>& x, std::vector<double>&) {
-            const Sample p = evaluate(point, x[0]);
-            ++root.simulations;
-            if (!p.ok()) {
-              ++root.failed_simulations;
-              if (++consecutive_failures >= s.max_consecutive_failures) {
-                stopped_by_failures = true;
-                opt.stop_now();
-              }
-              return penalty;
-            }
-            consecutive_failures = 0;
-            seen.push_back(p);
-            if (p.f == 0) opt.stop_now();  // exactly on the root: nothing left to refine
-            return p.f * p.f;
-          },
-          0, 0);
-      const Outcome o = opt.optimize({x0});
-      root.nlopt_result = result_words(o.code);
-      if (seen.empty()) break;
-      for (const Sample& p : seen) ev.add(p);
-      // The best point NLopt found picks the piece to go on with; other sign changes it
-      // uncovered in the bracket are refined after it, as roots of their own.
-      const Sample best = *std::min_element(seen.begin(), seen.end(), [](const Sample& p, const Sample& q) { return std::abs(p.f) < std::abs(q.f); });
+    while (hi.x - lo.x > xtol && simulations < s.max_evaluations && !stopped_by_failures) {
+      const double width = hi.x - lo.x;
+      const Round round = nlopt_round(s, lo, hi, from_middle, s.max_evaluations - simulations, point);
+      simulations += round.simulations;
+      failed += round.failed;
+      stopped_by_failures = round.stopped_by_failures;
+      code = result_words(round.code);
+      if (round.seen.empty()) break;
+      for (const Sample& p : round.seen) ev.add(p);
+      // NLopt's best point picks the piece to go on with; other sign changes it uncovered in
+      // the bracket are refined afterwards, as roots of their own.
+      const Sample best = *std::min_element(round.seen.begin(), round.seen.end(),
+                                            [](const Sample& p, const Sample& q) { return std::abs(p.f) < std::abs(q.f); });
       std::vector<Piece> pieces = pieces_of(ev.within(lo.x, hi.x));
       if (pieces.empty()) break;  // cannot happen: lo and hi keep their signs
-      const auto next = std::min_element(pieces.begin(), pieces.end(), [&](const Piece& p, const Piece& q) { return distance(p, best.x) < distance(q, best.x); });
+      const auto next = std::min_element(pieces.begin(), pieces.end(),
+                                         [&](const Piece& p, const Piece& q) { return distance(p, best.x) < distance(q, best.x); });
       for (auto it = pieces.begin(); it != pieces.end(); ++it)
         if (it != next) todo.push_back(*it);
       if (next->exact) {
@@ -203,45 +248,22 @@ Refinement refine_bracket(const RootSettings& s, const Sample& a, const Sample& 
       }
       lo = next->lo;
       hi = next->hi;
-      const double width = hi.x - lo.x;
-      if (width >= previous_width) break;  // no progress: NLopt found nothing closer inside
-      halve = width > 0.5 * previous_width || is_jump(s, ev, lo, hi, a, b);
-      previous_width = width;
+      if (hi.x - lo.x >= width) break;  // no progress: NLopt found nothing closer inside
+      // Safeguard: after a round that did not halve the bracket, or at a jump (where NLopt
+      // creeps up on the edge from one side), start the next round from the middle.
+      from_middle = hi.x - lo.x > 0.5 * width || is_jump(s, ev, lo, hi, a, b);
     }
-    if (zero) {
-      Root r = exact_root(*zero, ev, a, b);
-      r.simulations = root.simulations;
-      r.failed_simulations = root.failed_simulations;
-      r.nlopt_result = root.nlopt_result;
-      out.simulations += r.simulations;
-      out.roots.push_back(r);
-      continue;
-    }
-    root.refined_lo = lo.x;
-    root.refined_hi = hi.x;
-    root.output_lo = lo.f;
-    root.output_hi = hi.f;
-    const bool converged = hi.x - lo.x <= xtol;
-    if (is_jump(s, ev, lo, hi, a, b)) {
-      root.kind = RootKind::discontinuity;
-      root.value = 0.5 * (lo.x + hi.x);
-      root.output = NAN;
-      root.message = "f jumps from " + format_number(lo.f) + " to " + format_number(hi.f) + " between " + format_number(lo.x) + " and " +
-                     format_number(hi.x) + ": a change of sign without a root";
-    } else {
-      root.kind = RootKind::crossing;
-      const Sample& best = std::abs(lo.f) <= std::abs(hi.f) ? lo : hi;
-      root.value = best.x;
-      root.output = best.f;
-    }
-    if (!converged) {
+    Root root = zero ? exact_root(*zero, ev, a, b) : classify(s, ev, lo, hi, a, b);
+    root.simulations = simulations;
+    root.failed_simulations = failed;
+    root.nlopt_result = code;
+    if (!zero && hi.x - lo.x > xtol) {
       const std::string why = stopped_by_failures ? std::to_string(s.max_consecutive_failures) + " simulations in a row failed"
-                              : root.simulations >= s.max_evaluations ? "max_evaluations (" + std::to_string(s.max_evaluations) + ") were spent"
-                                                                     : "NLopt found no point closer to the root";
-      root.message += std::string(root.message.empty() ? "" : "; ") + "not refined to xtol_abs: " + why + "; the sign change lies in [" +
-                      format_number(lo.x) + ", " + format_number(hi.x) + "]";
+                              : simulations >= s.max_evaluations ? "max_evaluations (" + std::to_string(s.max_evaluations) + ") were spent"
+                                                                 : "NLopt found no point closer to the root";
+      add_message(root, "not refined to xtol_abs: " + why + "; the sign change lies in [" + format_number(lo.x) + ", " + format_number(hi.x) + "]");
     }
-    out.simulations += root.simulations;
+    out.simulations += simulations;
     out.roots.push_back(root);
   }
   return out;
@@ -415,8 +437,8 @@ RootReport find_roots(const RootSettings& s, const BatchFn& batch, const PointFn
       for (std::size_t i = tasks[t].i + 1; i < (tasks[t].kind == Task::bracket ? tasks[t].j : tasks[t].k); ++i)
         if (!report.scan[i].ok()) ++r.failed_scan_points;
       if (r.failed_scan_points > 0)
-        r.message += std::string(r.message.empty() ? "" : "; ") + std::to_string(r.failed_scan_points) +
-                     " scanned points inside the bracket failed: the sign change may be across a region the model cannot simulate";
+        add_message(r, std::to_string(r.failed_scan_points) +
+                           " scanned points inside the bracket failed: the sign change may be across a region the model cannot simulate");
       report.roots.push_back(r);
     }
   }

@@ -10,7 +10,11 @@
 
 namespace jumpsim::sweep {
 
-Model point_model(const nlohmann::json& document, const std::string& model_file) { return load_model(document, model_file); }
+Model point_model(const nlohmann::json& base_document, const PointValues& values, const std::string& model_file) {
+  nlohmann::json document = base_document;
+  for (const Override& v : values) apply_override(document, v, model_file);
+  return load_model(document, model_file);
+}
 
 PointEvaluator::PointEvaluator(nlohmann::json model_document, std::string model_file, SimulateFn simulate)
     : document_(std::move(model_document)), model_file_(std::move(model_file)), simulate_(std::move(simulate)) {}
@@ -19,9 +23,7 @@ PointResult PointEvaluator::evaluate(const PointValues& values) const {
   PointResult out;
   std::optional<Model> model;
   try {
-    nlohmann::json document = document_;
-    for (const Override& v : values) apply_override(document, v, model_file_);
-    model.emplace(point_model(document, model_file_));
+    model.emplace(point_model(document_, values, model_file_));
   } catch (const InputError& e) {
     out.status = kInvalidModel;
     out.message = e.what();

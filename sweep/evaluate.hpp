@@ -28,10 +28,11 @@ struct PointResult {
   bool simulated = false;
 };
 
-// The one place a point's Model is built from its document (load_model: every point is
-// validated like a model file). A faster derivation from an already loaded model can
-// replace this function without touching its callers.
-Model point_model(const nlohmann::json& document, const std::string& model_file);
+// The one place a point's Model is built: the base document with the point's values set,
+// loaded and validated like a model file (load_model). A faster derivation from an already
+// loaded base model can replace this function without touching its callers. Throws
+// InputError when the values make the model invalid.
+Model point_model(const nlohmann::json& base_document, const PointValues& values, const std::string& model_file);
 
 class PointEvaluator {
  public:
