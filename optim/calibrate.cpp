@@ -31,8 +31,9 @@ json run_calibrate(const OptimizeStudy& study, const RunSettings& settings) {
   const SearchSpec& s = study.search;
   const CalibrateSpec& c = study.calibrate;
   const sweep::PointEvaluator evaluator(study.model_document, study.model_file, settings.simulate);
-  // With one start the cases of an evaluation run in parallel; with several, the starts do.
-  const int case_threads = s.starts == 1 ? settings.threads : 1;
+  // The starts run in parallel; the few cases of one evaluation run in sequence (a parallel
+  // region per evaluation of a millisecond costs more than it gains on a busy machine).
+  const int case_threads = 1;
 
   const Problem problem = [&](const std::vector<double>& x) {
     const std::vector<sweep::PointResult> results = evaluator.evaluate(case_points(study, x), case_threads);
