@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 namespace jumpsim::optim {
 namespace {
 
@@ -153,7 +155,8 @@ TEST(OptimStudy, BadTopLevelNamesItsPointer) {
   expect_error({{"optimize", zero_block()}, {"set", {{"/epj/stiffnes", 1}}}}, "/set/~1epj~1stiffnes", "has no value");
   expect_error({{"optimize", zero_block()}, {"set", {{"/epj/stiffness", 1}}}}, "/optimize/param", "also fixed by \"set\"");
   expect_error({{"optimize", zero_block()}, {"output", {{"csv", "x.csv"}}}}, "/output/csv", "without a trace writes no CSV");
-  expect_error({{"optimize", minimize_block()}, {"output", {{"model", "m.json"}}}}, "/output/model", "only a calibrate study");
+  const std::string unused_csv = (std::filesystem::temp_directory_path() / "jumpsim_optim_unused.csv").string();  // never written
+  expect_error({{"optimize", minimize_block()}, {"output", {{"csv", unused_csv}, {"model", "m.json"}}}}, "/output/model", "only a calibrate study");
   expect_error({{"optimize", minimize_block()}, {"output", {{"csv", "/proc/no/such/dir/h.csv"}}}}, "/output/csv", "/proc/no/such/dir/h.csv");
   expect_error({{"optimize", zero_block()}, {"model", "missing.json"}}, "/model", "cannot open the model file");
 }
