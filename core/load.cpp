@@ -11,6 +11,7 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <string_view>
 
 namespace jumpsim {
 
@@ -114,70 +115,79 @@ std::string type_name(const json& j) { return j.type_name(); }
 // (a misspelt key) is reported instead of silently ignored.
 class ObjectReader {
  public:
-  ObjectReader(const json& j, std::string pointer, const std::string& file)
-      : j_(j), pointer_(std::move(pointer)), file_(file) {
-    if (!j.is_object()) fail("", "expected an object, got " + type_name(j));
+  // The document's root object.
+  ObjectReader(const json& j, const std::string& file) : j_(j), file_(file) { check_object(); }
+  // The object at parent's `key` (or, with index >= 0, element `index` of the array there).
+  // Its JSON pointer is only spelt out for an error message.
+  ObjectReader(const json& j, const ObjectReader& parent, std::string key, std::ptrdiff_t index = -1)
+      : j_(j), file_(parent.file_), parent_(&parent), key_(std::move(key)), index_(index) {
+    check_object();
   }
 
-  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
-    throw InputError(file_, key.empty() ? pointer_ : at(key), what);
+  [[noreturn]] void fail(std::string_view key, const std::string& what) const {
+    throw InputError(file_, key.empty() ? pointer() : at(key), what);
   }
-  std::string at(const std::string& key) const {  // a key with '~' or '/' is escaped (RFC 6901)
-    return (json::json_pointer(pointer_) / key).to_string();
+  std::string pointer() const {
+    if (!parent_) return "";
+    std::string p = parent_->at(key_);
+    return index_ >= 0 ? p + "/" + std::to_string(index_) : p;
   }
-  bool has(const std::string& key) const { return j_.contains(key); }
+  std::string at(std::string_view key) const {  // a key with '~' or '/' is escaped (RFC 6901)
+    return (json::json_pointer(pointer()) / std::string(key)).to_string();
+  }
+  bool has(std::string_view key) const { return j_.contains(key); }
 
-  const json& raw(const std::string& key) {
+  const json& raw(std::string_view key) {
     const json* v = optional(key);
     if (!v) fail(key, "missing required value");
     return *v;
   }
-  const json* optional(const std::string& key) {
+  const json* optional(std::string_view key) {
     use(key);
     const auto it = j_.find(key);
     return it == j_.end() ? nullptr : &*it;
   }
 
-  double number(const std::string& key) { return check_number(raw(key), key); }
-  double number(const std::string& key, double fallback) {
+  double number(std::string_view key) { return check_number(raw(key), key); }
+  double number(std::string_view key, double fallback) {
     const json* v = optional(key);
     return v ? check_number(*v, key) : fallback;
   }
-  double positive(const std::string& key) {
+  double positive(std::string_view key) {
     const double v = number(key);
     if (!(v > 0)) fail(key, "must be positive, got " + json(v).dump());
     return v;
   }
-  double positive(const std::string& key, double fallback) {
+  double positive(std::string_view key, double fallback) {
     const double v = number(key, fallback);
     if (!(v > 0)) fail(key, "must be positive, got " + json(v).dump());
     return v;
   }
-  double non_negative(const std::string& key, double fallback) {
+  double non_negative(std::string_view key, double fallback) {
     const double v = number(key, fallback);
     if (!(v >= 0)) fail(key, "must not be negative, got " + json(v).dump());
     return v;
   }
-  bool boolean(const std::string& key, bool fallback) {
+  bool boolean(std::string_view key, bool fallback) {
     const json* v = optional(key);
     if (!v) return fallback;
     if (!v->is_boolean()) fail(key, "expected a boolean, got " + type_name(*v));
     return v->get<bool>();
   }
-  std::string string(const std::string& key) {
+  std::string string(std::string_view key) {
     const json& v = raw(key);
     if (!v.is_string()) fail(key, "expected a string, got " + type_name(v));
     return v.get<std::string>();
   }
-  std::string string(const std::string& key, const std::string& fallback) {
+  std::string string(std::string_view key, const std::string& fallback) {
     return has(key) ? string(key) : (use(key), fallback);
   }
-  Vec2 vec2(const std::string& key) { return check_vec2(raw(key), [&] { return at(key); }); }
-  Vec2 vec2(const std::string& key, const Vec2& fallback) {
+  Vec2 vec2(std::string_view key) { return check_vec2(raw(key), [&] { return at(key); }); }
+  Vec2 vec2(std::string_view key, const Vec2& fallback) {
     const json* v = optional(key);
     return v ? check_vec2(*v, [&] { return at(key); }) : fallback;
   }
-  const json& array(const std::string& key, bool required = true) {
+  const json& array(std::string_view key, bool required = true) {
     static const json empty = json::array();
     const json* v = required ? &raw(key) : optional(key);
     if (!v) return empty;
@@ -201,7 +211,7 @@ class ObjectReader {
   }
 
  private:
-  double check_number(const json& v, const std::string& key) const {
+  double check_number(const json& v, std::string_view key) const {
     // nlohmann parses NaN/Infinity as invalid JSON, but --set or a library caller can still
     // hand us a non-finite double, and a huge literal overflows to infinity.
     if (!v.is_number()) fail(key, "expected a number, got " + type_name(v));
@@ -210,14 +220,20 @@ class ObjectReader {
     return d;
   }
 
-  void use(const std::string& key) {
+  void use(std::string_view key) {
     if (std::find(used_.begin(), used_.end(), key) == used_.end()) used_.push_back(key);
   }
 
+  void check_object() const {
+    if (!j_.is_object()) fail("", "expected an object, got " + type_name(j_));
+  }
+
   const json& j_;
-  std::string pointer_;
   const std::string& file_;
-  std::vector<std::string> used_;  // a handful of short keys: a linear search beats a set
+  const ObjectReader* parent_ = nullptr;  // outlives this reader (readers nest on the stack)
+  std::string key_;
+  std::ptrdiff_t index_ = -1;
+  std::vector<std::string_view> used_;  // literals or the document's own keys; a handful: a linear search beats a set
 };
 
 std::string index_pointer(const std::string& base, std::size_t i) { return base + "/" + std::to_string(i); }
@@ -227,7 +243,7 @@ class ModelBuilder {
   ModelBuilder(const json& doc, const std::string& file) : doc_(doc), file_(file) {}
 
   Model build() {
-    ObjectReader root(doc_, "", file_);
+    ObjectReader root(doc_, file_);
     model_.source = file_;
     root.string("name", "");
     root.string("description", "");
@@ -249,20 +265,20 @@ class ModelBuilder {
   }
 
  private:
-  int body_ref(ObjectReader& r, const std::string& key) {
+  int body_ref(ObjectReader& r, std::string_view key) {
     const std::string name = r.string(key);
     const int i = model_.body_index(name);
     if (i < 0) r.fail(key, "no body named '" + name + "'");
     return i;
   }
-  int joint_ref(ObjectReader& r, const std::string& key) {
+  int joint_ref(ObjectReader& r, std::string_view key) {
     const std::string name = r.string(key);
     const int i = model_.joint_index(name);
     if (i < 0) r.fail(key, "no joint named '" + name + "'");
     return i;
   }
   // A point on a body: a named point of that body, or [x, y] in its frame.
-  Vec2 point_on(ObjectReader& r, const std::string& key, int body) {
+  Vec2 point_on(ObjectReader& r, std::string_view key, int body) {
     const json& v = r.raw(key);
     if (v.is_string()) {
       const Body& b = model_.bodies[body];
@@ -273,7 +289,7 @@ class ModelBuilder {
     return r.check_vec2(v, [&] { return r.at(key); });
   }
   // "body.point" -> a point relative to that body's CoM.
-  BodyPoint body_point(ObjectReader& r, const std::string& key) {
+  BodyPoint body_point(ObjectReader& r, std::string_view key) {
     return body_point_at(r.raw(key), [&] { return r.at(key); });
   }
   // pointer() names the value in an error; it is only called when there is one.
@@ -305,7 +321,7 @@ class ModelBuilder {
       root.fail("bodies", "at most " + std::to_string(kMaxBodies) + " bodies are supported");
     std::set<std::string> names;
     for (std::size_t i = 0; i < arr.size(); ++i) {
-      ObjectReader r(arr[i], index_pointer("/bodies", i), file_);
+      ObjectReader r(arr[i], root, "bodies", static_cast<std::ptrdiff_t>(i));
       Body b;
       b.name = r.string("name");
       if (b.name.empty() || b.name.find('.') != std::string::npos) r.fail("name", "must be non-empty and contain no '.'");
@@ -318,7 +334,7 @@ class ModelBuilder {
         b.initial_angle = r.number("angle");
       }
       if (const json* pts = r.optional("points")) {
-        ObjectReader pr(*pts, r.at("points"), file_);
+        ObjectReader pr(*pts, r, "points");
         for (const auto& [name, value] : pts->items()) {
           b.points.push_back({name, pr.vec2(name)});
         }
@@ -336,7 +352,7 @@ class ModelBuilder {
     const json& arr = root.array("joints", false);
     std::set<std::string> names{"epj"};
     for (std::size_t i = 0; i < arr.size(); ++i) {
-      ObjectReader r(arr[i], index_pointer("/joints", i), file_);
+      ObjectReader r(arr[i], root, "joints", static_cast<std::ptrdiff_t>(i));
       Joint j;
       j.name = r.string("name");
       if (!names.insert(j.name).second) r.fail("name", "duplicate joint name '" + j.name + "' ('epj' is reserved)");
@@ -361,7 +377,7 @@ class ModelBuilder {
   void read_epj(ObjectReader& root) {
     const json* node = root.optional("epj");
     if (!node) return;  // a robot without an elastic passive joint
-    ObjectReader r(*node, "/epj", file_);
+    ObjectReader r(*node, root, "epj");
     Epj& e = model_.epj;
     e.enabled = r.boolean("enabled", true);
     e.body = body_ref(r, "body");
@@ -385,7 +401,7 @@ class ModelBuilder {
       e.has_module_origin = true;
       e.module_origin = r.vec2("module_origin");
     }
-    ObjectReader t(r.raw("release"), "/epj/release", file_);
+    ObjectReader t(r.raw("release"), r, "release");
     if (t.has("time") == t.has("joint")) t.fail("", "give either \"joint\" and \"angle\", or \"time\"");
     if (t.has("time")) {
       e.release.time = t.non_negative("time", 0.0);
@@ -412,7 +428,7 @@ class ModelBuilder {
   void read_couplings(ObjectReader& root) {
     const json& arr = root.array("couplings", false);
     for (std::size_t i = 0; i < arr.size(); ++i) {
-      ObjectReader r(arr[i], index_pointer("/couplings", i), file_);
+      ObjectReader r(arr[i], root, "couplings", static_cast<std::ptrdiff_t>(i));
       Coupling c;
       c.name = r.string("name");
       c.joint = joint_ref(r, "joint");
@@ -431,7 +447,7 @@ class ModelBuilder {
   void read_springs(ObjectReader& root) {
     const json& arr = root.array("springs", false);
     for (std::size_t i = 0; i < arr.size(); ++i) {
-      ObjectReader r(arr[i], index_pointer("/springs", i), file_);
+      ObjectReader r(arr[i], root, "springs", static_cast<std::ptrdiff_t>(i));
       LinearSpring s;
       s.name = r.string("name");
       const BodyPoint a = body_point(r, "a"), b = body_point(r, "b");
@@ -451,7 +467,7 @@ class ModelBuilder {
   void read_torsion_springs(ObjectReader& root) {
     const json& arr = root.array("torsion_springs", false);
     for (std::size_t i = 0; i < arr.size(); ++i) {
-      ObjectReader r(arr[i], index_pointer("/torsion_springs", i), file_);
+      ObjectReader r(arr[i], root, "torsion_springs", static_cast<std::ptrdiff_t>(i));
       TorsionSpring s;
       s.name = r.string("name");
       s.joint = joint_ref(r, "joint");
@@ -467,7 +483,7 @@ class ModelBuilder {
   void read_stops(ObjectReader& root) {
     const json& arr = root.array("stops", false);
     for (std::size_t i = 0; i < arr.size(); ++i) {
-      ObjectReader r(arr[i], index_pointer("/stops", i), file_);
+      ObjectReader r(arr[i], root, "stops", static_cast<std::ptrdiff_t>(i));
       JointStop s;
       s.name = r.string("name");
       s.joint = joint_ref(r, "joint");
@@ -482,7 +498,7 @@ class ModelBuilder {
   }
 
   void read_ground(ObjectReader& root) {
-    ObjectReader r(root.raw("ground"), "/ground", file_);
+    ObjectReader r(root.raw("ground"), root, "ground");
     model_.foot.point = body_point(r, "foot");
     model_.foot.mu = r.positive("mu", 0.8);
     model_.ground_x_foot = r.number("foot_x", 0.0);
@@ -494,11 +510,11 @@ class ModelBuilder {
     }
     const json& initial = r.array("initial_contacts", false);
     for (std::size_t i = 0; i < initial.size(); ++i) {
-      const std::string at = index_pointer(r.at("initial_contacts"), i);
-      const int c = add_contact(body_point_at(initial[i], [&] { return at; }));
-      if (c < 0) throw InputError(file_, at, "the foot is always on the ground at t = 0; list other points here");
+      auto at = [&] { return index_pointer(r.at("initial_contacts"), i); };
+      const int c = add_contact(body_point_at(initial[i], at));
+      if (c < 0) throw InputError(file_, at(), "the foot is always on the ground at t = 0; list other points here");
       for (int other : model_.initial_contacts)
-        if (other == c) throw InputError(file_, at, "listed twice");
+        if (other == c) throw InputError(file_, at(), "listed twice");
       model_.initial_contacts.push_back(c);
     }
     r.finish();
@@ -518,7 +534,7 @@ class ModelBuilder {
   void read_solver(ObjectReader& root) {
     const json* j = root.optional("solver");
     if (!j) return;
-    ObjectReader r(*j, "/solver", file_);
+    ObjectReader r(*j, root, "solver");
     SolverSettings& s = model_.solver;
     const std::string method = r.string("method", "adams");
     if (method == "adams") s.method = IntegrationMethod::adams;
@@ -542,7 +558,7 @@ class ModelBuilder {
     model_.outputs.leg = model_.has_epj() ? model_.epj.module : 0;
     const json* j = root.optional("outputs");
     if (!j) return;
-    ObjectReader r(*j, "/outputs", file_);
+    ObjectReader r(*j, root, "outputs");
     if (r.has("body")) model_.outputs.body = body_ref(r, "body");
     if (r.has("leg")) model_.outputs.leg = body_ref(r, "leg");
     model_.outputs.trajectory_step = r.positive("trajectory_step", model_.outputs.trajectory_step);
