@@ -23,14 +23,15 @@ find_package(SUNDIALS REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 
-# Version and commit, baked into results so that every output says what produced it.
-execute_process(COMMAND git rev-parse --short=12 HEAD
-                WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-                OUTPUT_VARIABLE JUMPSIM_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE
-                ERROR_QUIET)
-if(NOT JUMPSIM_GIT_COMMIT)
-  set(JUMPSIM_GIT_COMMIT "unknown")
-endif()
+# The commit, baked into results so that every output says what produced it: a header
+# regenerated at every build (cmake/commit_header.cmake), not a value frozen at configure time.
+set(JUMPSIM_GENERATED_DIR ${CMAKE_BINARY_DIR}/generated)
+add_custom_target(jumpsim_commit ALL
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUTPUT=${JUMPSIM_GENERATED_DIR}/jumpsim_commit.hpp
+          -P ${CMAKE_SOURCE_DIR}/cmake/commit_header.cmake
+  BYPRODUCTS ${JUMPSIM_GENERATED_DIR}/jumpsim_commit.hpp
+  COMMENT "Recording the git commit"
+  VERBATIM)
 
 add_subdirectory(core)
 # Libraries of later issues plug in here, in dependency order: core <- sweep <- optim <- cli.

@@ -11,6 +11,7 @@
 #include "sweep/interrupt.hpp"
 #include "sweep/merge.hpp"
 #include "sweep/study.hpp"
+#include "jumpsim_commit.hpp"
 
 #include <CLI/CLI.hpp>
 

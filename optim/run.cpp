@@ -1,4 +1,5 @@
 #include "drivers.hpp"
+#include "jumpsim_commit.hpp"
 
 namespace jumpsim::optim {
 

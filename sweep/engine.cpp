@@ -6,6 +6,7 @@
 #include "manifest.hpp"
 #include "progress.hpp"
 #include "study.hpp"
+#include "jumpsim_commit.hpp"
 
 #include <fcntl.h>
 #include <omp.h>

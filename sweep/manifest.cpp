@@ -2,6 +2,7 @@
 
 #include "core/load.hpp"
 #include "study.hpp"
+#include "jumpsim_commit.hpp"
 
 #include <cerrno>
 #include <cmath>

@@ -6,6 +6,7 @@
 // its pin (status no_takeoff at t_max; t_max sets the cost) and a block jammed on the ground
 // (ends at once). A negative mass on an axis makes some points invalid_model rows.
 #include "support.hpp"
+#include "jumpsim_commit.hpp"
 
 #include <gtest/gtest.h>
 
