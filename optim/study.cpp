@@ -1,6 +1,7 @@
 #include "study.hpp"
 
 #include "sweep/engine.hpp"
+#include "sweep/study_reader.hpp"
 
 #include <cmath>
 #include <filesystem>
@@ -22,82 +23,8 @@ const char* goal_name(Goal g) {
 
 namespace {
 
-std::string join(const std::string& pointer, const std::string& key) { return (json::json_pointer(pointer) / key).to_string(); }
-std::string join(const std::string& pointer, std::size_t i) { return (json::json_pointer(pointer) / i).to_string(); }
-std::string category(const json& j) { return j.is_number() ? "number" : j.type_name(); }
-
-// One object of the study file: keys are read by name, and any key left unread is an error.
-class Reader {
- public:
-  Reader(const json& j, std::string pointer, const std::string& file) : j_(j), pointer_(std::move(pointer)), file_(file) {
-    if (!j.is_object()) fail("", "expected an object, got " + std::string(j.type_name()));
-  }
-  [[noreturn]] void fail(const std::string& key, const std::string& what) const { throw InputError(file_, key.empty() ? pointer_ : at(key), what); }
-  std::string at(const std::string& key) const { return join(pointer_, key); }
-  const std::string& pointer() const { return pointer_; }
-  bool has(const std::string& key) const { return j_.contains(key); }
-  const json* optional(const std::string& key) {
-    used_.insert(key);
-    return j_.contains(key) ? &j_.at(key) : nullptr;
-  }
-  const json& required(const std::string& key) {
-    const json* v = optional(key);
-    if (!v) fail(key, "missing required value");
-    return *v;
-  }
-  std::string string(const std::string& key, bool required_key = true) {
-    const json* v = required_key ? &required(key) : optional(key);
-    if (!v) return "";
-    if (!v->is_string()) fail(key, "expected a string, got " + std::string(v->type_name()));
-    if (v->get<std::string>().empty()) fail(key, "must not be empty");
-    return v->get<std::string>();
-  }
-  const json& array(const std::string& key) {
-    const json& v = required(key);
-    if (!v.is_array()) fail(key, "expected an array, got " + std::string(v.type_name()));
-    if (v.empty()) fail(key, "must not be empty");
-    return v;
-  }
-  double number(const std::string& key) { return finite(required(key), at(key)); }
-  double number(const std::string& key, double fallback) {
-    const json* v = optional(key);
-    return v ? finite(*v, at(key)) : fallback;
-  }
-  double positive(const std::string& key, double fallback) {
-    const double d = number(key, fallback);
-    if (!(d > 0)) fail(key, "must be > 0, got " + format_number(d));
-    return d;
-  }
-  std::uint64_t whole(const std::string& key, std::uint64_t fallback, std::uint64_t min, std::uint64_t max) {
-    const json* v = optional(key);
-    if (!v) return fallback;
-    const std::string range = "a whole number from " + std::to_string(min) + " to " + std::to_string(max);
-    if (v->is_number_unsigned() || (v->is_number_integer() && v->get<std::int64_t>() >= 0)) {
-      const std::uint64_t u = v->get<std::uint64_t>();
-      if (u >= min && u <= max) return u;
-    } else if (v->is_number_float()) {
-      const double d = v->get<double>();
-      if (d == std::floor(d) && d >= static_cast<double>(min) && d <= static_cast<double>(max)) return static_cast<std::uint64_t>(d);
-    }
-    fail(key, "must be " + range + ", got " + v->dump());
-  }
-  void finish() const {
-    for (const auto& [key, value] : j_.items())
-      if (!used_.count(key)) fail(key, "unknown key");
-  }
-  double finite(const json& v, const std::string& where) const {
-    if (!v.is_number()) throw InputError(file_, where, "expected a number, got " + std::string(v.type_name()));
-    const double d = v.get<double>();
-    if (!std::isfinite(d)) throw InputError(file_, where, "must be finite");
-    return d;
-  }
-
- private:
-  const json& j_;
-  std::string pointer_;
-  const std::string& file_;
-  std::set<std::string> used_;
-};
+using Reader = sweep::StudyReader;
+using sweep::join;
 
 std::string last_token(const std::string& pointer) {
   const auto slash = pointer.rfind('/');
@@ -140,9 +67,7 @@ class StudyBuilder {
     const json doc = read_json_file(file_);
     Reader root(doc, "", file_);
     root.string("description", false);
-    read_model(root);
-    read_set(root);
-    check_base_model();
+    read_model_and_set(root);
     if (root.has("sweep")) root.fail("sweep", "an optimisation study has an \"optimize\" block, not \"sweep\" (that is for jumpsim sweep)");
     read_optimize(root);
     read_output(root);
@@ -151,74 +76,27 @@ class StudyBuilder {
   }
 
  private:
-  void read_model(Reader& root) {
-    s_.model_file = root.string("model");
-    const std::filesystem::path model(s_.model_file);
-    s_.model_path = model.is_absolute() ? model.string() : (std::filesystem::path(file_).parent_path() / model).string();
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(s_.model_path, ec))
-      root.fail("model", "cannot open the model file " + s_.model_path + " (a path relative to the study's folder)");
-    s_.model_document = read_json_file(s_.model_path);
-    if (!s_.model_document.is_object()) root.fail("model", "the model file does not hold a JSON object");
+  void read_model_and_set(Reader& root) {
+    model_ = sweep::read_study_model(root);
+    s_.model_file = model_.model_file;
+    s_.model_path = model_.model_path;
+    s_.model_document = model_.model_document;
   }
-
-  // The model's value at a pointer, or an error at `where` in the study.
   const json& model_value(const json& document, const std::string& pointer, const std::string& where) const {
-    json::json_pointer parsed;
-    try {
-      parsed = json::json_pointer(pointer);
-    } catch (const json::exception&) {
-      throw InputError(file_, where, "'" + pointer + "' is not a JSON pointer (like /epj/stiffness)");
-    }
-    bool found = false;
-    try {
-      found = !pointer.empty() && document.contains(parsed);
-    } catch (const json::exception&) {
-    }
-    if (!found) throw InputError(file_, where, "the model (" + s_.model_file + ") has no value at " + pointer);
-    return document.at(parsed);
+    return sweep::model_value(model_, document, pointer, file_, where);
   }
-
-  // A "set" block (the study's or a case's): pointer -> value of the model's type.
-  std::vector<Override> read_assignments(const json& set, const std::string& where, json& document) {
-    Reader r(set, where, file_);
-    std::vector<Override> out;
-    for (const auto& [pointer, value] : set.items()) {
-      r.optional(pointer);
-      const json& target = model_value(document, pointer, r.at(pointer));
-      if (category(target) != category(value))
-        r.fail(pointer, "expected a " + category(target) + " like the model's value, got " + std::string(value.type_name()));
-      out.push_back({pointer, value});
-      document[json::json_pointer(pointer)] = value;
-    }
-    return out;
+  std::vector<Override> read_assignments(const json& set, const std::string& where, json& document) const {
+    return sweep::read_assignments(model_, set, where, file_, document);
   }
-
-  void read_set(Reader& root) {
-    const json* set = root.optional("set");
-    if (!set) return;
-    for (const Override& o : read_assignments(*set, "/set", s_.model_document)) set_pointers_.push_back(o.pointer);
-  }
-
-  // A model with its assignments must load; an error caused by one of them points at it.
   void check_loads(const json& document, const std::vector<std::string>& pointers, const std::string& set_at) const {
-    try {
-      (void)load_model(document, s_.model_path);
-    } catch (const InputError& e) {
-      for (const std::string& p : pointers)
-        if (e.pointer() == p || e.pointer().rfind(p + "/", 0) == 0)
-          throw InputError(file_, join(set_at, p), "the model does not accept this value: " + e.detail());
-      if (pointers.empty()) throw;
-      throw InputError(e.file(), e.pointer(), e.detail() + " (with the \"set\" of " + file_ + ")");
-    }
+    sweep::check_loads(model_, document, pointers, set_at, file_);
   }
-  void check_base_model() const { check_loads(s_.model_document, set_pointers_, "/set"); }
 
   // A model value that an optimisation varies: a number, not fixed by "set".
   void check_varied(Reader& r, const std::string& key, const std::string& pointer) const {
     const json& v = model_value(s_.model_document, pointer, r.at(key));
     if (!v.is_number()) r.fail(key, pointer + " is a " + std::string(v.type_name()) + " in the model; only numbers can be varied");
-    for (const std::string& p : set_pointers_)
+    for (const std::string& p : model_.set_pointers)
       if (p == pointer) r.fail(key, pointer + " is also fixed by \"set\"");
   }
 
@@ -518,7 +396,7 @@ class StudyBuilder {
 
   const std::string& file_;
   OptimizeStudy s_;
-  std::vector<std::string> set_pointers_;
+  sweep::StudyModel model_;
 };
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "study.hpp"
 
 #include "core/load.hpp"
+#include "study_reader.hpp"
 
 #include <cmath>
 #include <filesystem>
@@ -24,79 +25,7 @@ std::string fnv1a64_hex(std::string_view bytes) {
 
 namespace {
 
-std::string join(const std::string& pointer, const std::string& key) { return (json::json_pointer(pointer) / key).to_string(); }
-std::string join(const std::string& pointer, std::size_t i) { return (json::json_pointer(pointer) / i).to_string(); }
-
-// "number" for every JSON number (integer or not), else nlohmann's type name.
-std::string category(const json& j) { return j.is_number() ? "number" : j.type_name(); }
-
-// One object of the study file: keys are read by name, and any key left unread is an error.
-class Reader {
- public:
-  Reader(const json& j, std::string pointer, const std::string& file) : j_(j), pointer_(std::move(pointer)), file_(file) {
-    if (!j.is_object()) fail("", "expected an object, got " + std::string(j.type_name()));
-  }
-  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
-    throw InputError(file_, key.empty() ? pointer_ : at(key), what);
-  }
-  std::string at(const std::string& key) const { return join(pointer_, key); }
-  bool has(const std::string& key) const { return j_.contains(key); }
-  const json* optional(const std::string& key) {
-    used_.insert(key);
-    return j_.contains(key) ? &j_.at(key) : nullptr;
-  }
-  const json& required(const std::string& key) {
-    const json* v = optional(key);
-    if (!v) fail(key, "missing required value");
-    return *v;
-  }
-  std::string string(const std::string& key, bool required_key = true) {
-    const json* v = required_key ? &required(key) : optional(key);
-    if (!v) return "";
-    if (!v->is_string()) fail(key, "expected a string, got " + std::string(v->type_name()));
-    if (v->get<std::string>().empty()) fail(key, "must not be empty");
-    return v->get<std::string>();
-  }
-  const json& array(const std::string& key) {
-    const json& v = required(key);
-    if (!v.is_array()) fail(key, "expected an array, got " + std::string(v.type_name()));
-    if (v.empty()) fail(key, "must not be empty");
-    return v;
-  }
-  void finish() const {
-    for (const auto& [key, value] : j_.items())
-      if (!used_.count(key)) fail(key, "unknown key");
-  }
-
- private:
-  const json& j_;
-  std::string pointer_;
-  const std::string& file_;
-  std::set<std::string> used_;
-};
-
-double finite_number(const json& v, const std::string& file, const std::string& pointer) {
-  if (!v.is_number()) throw InputError(file, pointer, "expected a number, got " + std::string(v.type_name()));
-  const double d = v.get<double>();
-  if (!std::isfinite(d)) throw InputError(file, pointer, "must be finite");
-  return d;
-}
-
-std::uint64_t whole_number(const json& v, const std::string& file, const std::string& pointer, std::uint64_t min,
-                           std::uint64_t max) {
-  const std::string range = "a whole number from " + std::to_string(min) + " to " + std::to_string(max);
-  if (v.is_number_unsigned() || (v.is_number_integer() && v.get<std::int64_t>() >= 0)) {
-    const std::uint64_t u = v.get<std::uint64_t>();
-    if (u < min || u > max) throw InputError(file, pointer, "must be " + range + ", got " + v.dump());
-    return u;
-  }
-  if (v.is_number()) {
-    const double d = v.get<double>();
-    if (d == std::floor(d) && d >= static_cast<double>(min) && d <= static_cast<double>(max) && d < 0x1p53)
-      return static_cast<std::uint64_t>(d);
-  }
-  throw InputError(file, pointer, "must be " + range + ", got " + v.dump());
-}
+using Reader = StudyReader;
 
 // Column names are written into the CSV header as they are.
 void check_column_name(Reader& r, const std::string& key, const std::string& name) {
@@ -113,9 +42,7 @@ class StudyBuilder {
     const json doc = read_json_file(file_);
     Reader root(doc, "", file_);
     root.string("description", false);
-    read_model(root);
-    read_set(root);
-    check_base_model();
+    read_model_and_set(root);
     read_sweep(root);
     read_output(root);
     root.finish();
@@ -125,59 +52,11 @@ class StudyBuilder {
   }
 
  private:
-  void read_model(Reader& root) {
-    s_.model_file = root.string("model");
-    const std::filesystem::path model(s_.model_file);
-    s_.model_path = model.is_absolute() ? model.string() : (std::filesystem::path(file_).parent_path() / model).string();
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(s_.model_path, ec))
-      root.fail("model", "cannot open the model file " + s_.model_path + " (a path relative to the study's folder)");
-    s_.model_document = read_json_file(s_.model_path);  // a broken model names its own file
-    if (!s_.model_document.is_object()) root.fail("model", "the model file does not hold a JSON object");
-  }
-
-  // The model value a pointer names, or an error at `where` in the study.
-  json& model_value(const std::string& pointer_text, const std::string& where, json::json_pointer& parsed) {
-    try {
-      parsed = json::json_pointer(pointer_text);
-    } catch (const json::exception&) {
-      throw InputError(file_, where, "'" + pointer_text + "' is not a JSON pointer (like /epj/stiffness)");
-    }
-    bool found = false;
-    try {
-      found = !pointer_text.empty() && s_.model_document.contains(parsed);
-    } catch (const json::exception&) {
-    }
-    if (!found) throw InputError(file_, where, "the model (" + s_.model_file + ") has no value at " + pointer_text);
-    return s_.model_document[parsed];
-  }
-
-  void read_set(Reader& root) {
-    const json* set = root.optional("set");
-    if (!set) return;
-    Reader r(*set, "/set", file_);
-    for (const auto& [pointer, value] : set->items()) {
-      r.optional(pointer);
-      json::json_pointer p;
-      json& target = model_value(pointer, r.at(pointer), p);
-      if (category(target) != category(value))
-        r.fail(pointer, "expected a " + category(target) + " like the model's value, got " + std::string(value.type_name()));
-      target = value;
-      set_pointers_.push_back(pointer);
-    }
-  }
-
-  // The model with "set" applied must load; an error caused by a "set" value points at it.
-  void check_base_model() {
-    try {
-      (void)load_model(s_.model_document, s_.model_path);
-    } catch (const InputError& e) {
-      for (const std::string& p : set_pointers_)
-        if (e.pointer() == p || e.pointer().rfind(p + "/", 0) == 0)
-          throw InputError(file_, join("/set", p), "the model does not accept this value: " + e.detail());
-      if (set_pointers_.empty()) throw;
-      throw InputError(e.file(), e.pointer(), e.detail() + " (with the \"set\" of " + file_ + ")");
-    }
+  void read_model_and_set(Reader& root) {
+    model_ = read_study_model(root);
+    s_.model_file = model_.model_file;
+    s_.model_path = model_.model_path;
+    s_.model_document = model_.model_document;
   }
 
   void read_sweep(Reader& root) {
@@ -234,14 +113,14 @@ class StudyBuilder {
     for (const Axis& other : s_.axes)
       if (other.name == a.name) r.fail("name", "two axes are named '" + a.name + "'");
     a.param = r.string("param");
-    json::json_pointer parsed;
-    const json& target = model_value(a.param, r.at("param"), parsed);
+    const json& target = model_value(model_, s_.model_document, a.param, file_, r.at("param"));
+    const json::json_pointer parsed(a.param);
     if (target.is_boolean()) a.boolean = true;
     else if (!target.is_number())
       r.fail("param", a.param + " is a " + std::string(target.type_name()) + " in the model; only numbers and booleans can be swept");
     for (const Axis& other : s_.axes)
       if (other.param == a.param) r.fail("param", a.param + " is already swept by axis '" + other.name + "'");
-    for (const std::string& p : set_pointers_)
+    for (const std::string& p : model_.set_pointers)
       if (p == a.param) r.fail("param", a.param + " is also fixed by \"set\"");
 
     static const std::pair<const char*, Axis::Kind> kinds[] = {
@@ -364,7 +243,7 @@ class StudyBuilder {
 
   const std::string& file_;
   Study s_;
-  std::vector<std::string> set_pointers_;
+  StudyModel model_;
 };
 
 }  // namespace
