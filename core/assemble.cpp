@@ -57,6 +57,16 @@ Eigen::VectorXd tree_guess(const Model& m) {
 
 }  // namespace
 
+namespace {
+
+double smallest_pivot_ratio(const Eigen::PartialPivLU<Eigen::MatrixXd>& lu) {
+  const Eigen::VectorXd pivots = lu.matrixLU().diagonal().cwiseAbs();
+  const double largest = pivots.maxCoeff();
+  return largest > 0 ? pivots.minCoeff() / largest : 0.0;
+}
+
+}  // namespace
+
 Eigen::VectorXd assemble_initial_pose(const Model& m) {
   const Mode mode = initial_mode(m);
   const RowLayout layout = layout_rows(m, mode);
@@ -107,19 +117,21 @@ Eigen::VectorXd assemble_initial_pose(const Model& m) {
   };
 
   double res = residual(q);
-  Eigen::PartialPivLU<Eigen::MatrixXd> lu(n);
+  Eigen::PartialPivLU<Eigen::MatrixXd> lu(Jr);
+  if (smallest_pivot_ratio(lu) < 1e-10) {
+    // Dependent conditions are a property of the model, not of the iterate: the rank at the
+    // start tells (a singular Jacobian met later ends in a residual that does not fall).
+    // A tiny pivot of the partial-pivoting LU flags it cheaply; full pivoting confirms and
+    // counts the missing conditions.
+    Eigen::FullPivLU<Eigen::MatrixXd> rank_check(Jr);
+    rank_check.setThreshold(1e-10);
+    if (rank_check.rank() < n)
+      throw InputError(m.source, "/joints",
+                       "initial pose cannot be assembled: the conditions are dependent (" +
+                         std::to_string(n - rank_check.rank()) + " degree(s) of freedom left undetermined)" + hint());
+  }
   for (int it = 0; it < 50 && res > 1e-13; ++it) {
-    if (it == 0) {
-      // Dependent conditions are a property of the model, not of the iterate: the rank at the
-      // start tells; a singular Jacobian met later ends in a residual that does not fall.
-      Eigen::FullPivLU<Eigen::MatrixXd> rank_check(Jr);
-      rank_check.setThreshold(1e-10);
-      if (rank_check.rank() < n)
-        throw InputError(m.source, "/joints",
-                         "initial pose cannot be assembled: the conditions are dependent (" +
-                             std::to_string(n - rank_check.rank()) + " degree(s) of freedom left undetermined)" + hint());
-    }
-    lu.compute(Jr);
+    if (it > 0) lu.compute(Jr);  // Jr is at q: the last residual evaluated is the step taken
     const Eigen::VectorXd step = lu.solve(r);
     double t = 1.0;  // backtracking keeps Newton from jumping to a far branch
     for (int ls = 0; ls < 30; ++ls, t *= 0.5) {

@@ -254,6 +254,21 @@ TEST(Load, TooManyInitialContactsCannotBeAssembled) {
                       "cannot be assembled"));
 }
 
+// As many conditions as coordinates, but dependent: the base is held by its pinned foot, a
+// second point on the ground and an imposed pitch (four conditions on three coordinates),
+// while nothing sets the arm's hinge angle.
+TEST(Load, DependentConditionsCannotBeAssembled) {
+  const json doc = {
+      {"bodies", json::array({{{"name", "base"}, {"mass", 1.0}, {"inertia", 0.01}, {"com", {0.05, 0.01}}, {"angle", 0.0},
+                               {"points", {{"P", {0.0, 0.0}}, {"Q", {0.1, 0.0}}, {"pivot", {0.05, 0.02}}}}},
+                              {{"name", "arm"}, {"mass", 0.1}, {"inertia", 1e-4}, {"com", {0.05, 0.0}},
+                               {"points", {{"pivot", {0.0, 0.0}}}}}})},
+      {"joints", json::array({{{"name", "hinge"}, {"parent", "base"}, {"child", "arm"}, {"parent_point", "pivot"},
+                               {"child_point", "pivot"}, {"guess", 0.3}}})},
+      {"ground", {{"foot", "base.P"}, {"initial_contacts", {"base.Q"}}}}};
+  EXPECT_TRUE(rejects(doc, "/joints", "the conditions are dependent (1 degree(s) of freedom left undetermined)"));
+}
+
 // Putting the top of the body on the ground turns the robot over: some outline vertex ends
 // up below the ground, reported at that body's outline.
 TEST(Load, InitialContactThatBuriesTheRobot) {
