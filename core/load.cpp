@@ -116,12 +116,12 @@ std::string type_name(const json& j) { return j.type_name(); }
 class ObjectReader {
  public:
   // The document's root object.
-  ObjectReader(const json& j, const std::string& file) : j_(j), file_(file) { check_object(); }
+  ObjectReader(const json& j, const std::string& file) : j_(j), file_(file) { take_members(); }
   // The object at parent's `key` (or, with index >= 0, element `index` of the array there).
   // Its JSON pointer is only spelt out for an error message.
   ObjectReader(const json& j, const ObjectReader& parent, std::string key, std::ptrdiff_t index = -1)
       : j_(j), file_(parent.file_), parent_(&parent), key_(std::move(key)), index_(index) {
-    check_object();
+    take_members();
   }
 
   [[noreturn]] void fail(std::string_view key, const std::string& what) const {
@@ -135,7 +135,7 @@ class ObjectReader {
   std::string at(std::string_view key) const {  // a key with '~' or '/' is escaped (RFC 6901)
     return (json::json_pointer(pointer()) / std::string(key)).to_string();
   }
-  bool has(std::string_view key) const { return j_.contains(key); }
+  bool has(std::string_view key) const { return find(key) != nullptr; }
 
   const json& raw(std::string_view key) {
     const json* v = optional(key);
@@ -143,9 +143,10 @@ class ObjectReader {
     return *v;
   }
   const json* optional(std::string_view key) {
-    use(key);
-    const auto it = j_.find(key);
-    return it == j_.end() ? nullptr : &*it;
+    Member* m = find(key);
+    if (!m) return nullptr;
+    m->used = true;
+    return m->value;
   }
 
   double number(std::string_view key) { return check_number(raw(key), key); }
@@ -180,7 +181,7 @@ class ObjectReader {
     return v.get<std::string>();
   }
   std::string string(std::string_view key, const std::string& fallback) {
-    return has(key) ? string(key) : (use(key), fallback);
+    return has(key) ? string(key) : fallback;
   }
   Vec2 vec2(std::string_view key) { return check_vec2(raw(key), [&] { return at(key); }); }
   Vec2 vec2(std::string_view key, const Vec2& fallback) {
@@ -206,8 +207,8 @@ class ObjectReader {
   }
 
   void finish() const {
-    for (const auto& [key, value] : j_.items())
-      if (std::find(used_.begin(), used_.end(), key) == used_.end()) fail(key, "unknown key");
+    for (const Member& m : members_)
+      if (!m.used) fail(m.key, "unknown key");
   }
 
  private:
@@ -220,12 +221,25 @@ class ObjectReader {
     return d;
   }
 
-  void use(std::string_view key) {
-    if (std::find(used_.begin(), used_.end(), key) == used_.end()) used_.push_back(key);
-  }
-
-  void check_object() const {
+  // The object's members in a flat list: a handful each, so a linear search (which compares
+  // lengths first) beats the map's string comparisons, and a flag per member records its use.
+  struct Member {
+    std::string_view key;  // the document's own key
+    const json* value;
+    bool used;
+  };
+  void take_members() {
     if (!j_.is_object()) fail("", "expected an object, got " + type_name(j_));
+    members_.reserve(j_.size());
+    for (auto it = j_.begin(); it != j_.end(); ++it) members_.push_back({it.key(), &*it, false});
+  }
+  Member* find(std::string_view key) { return find_in(members_, key); }
+  const Member* find(std::string_view key) const { return find_in(members_, key); }
+  template <class Members>
+  static auto find_in(Members& members, std::string_view key) -> decltype(&members[0]) {
+    for (auto& m : members)
+      if (m.key == key) return &m;
+    return nullptr;
   }
 
   const json& j_;
@@ -233,7 +247,7 @@ class ObjectReader {
   const ObjectReader* parent_ = nullptr;  // outlives this reader (readers nest on the stack)
   std::string key_;
   std::ptrdiff_t index_ = -1;
-  std::vector<std::string_view> used_;  // literals or the document's own keys; a handful: a linear search beats a set
+  std::vector<Member> members_;
 };
 
 std::string index_pointer(const std::string& base, std::size_t i) { return base + "/" + std::to_string(i); }
