@@ -1,0 +1,947 @@
+#!/usr/bin/python3
+"""Writes the reproduction report of the seed paper (issue 5) from jumpsim's outputs.
+
+Reads what scripts/reproduce.sh leaves in results/ (the run JSONs with and without the EPJ,
+the sweep CSVs and their manifests, the zero-crossing and trace JSONs) and the model that
+was run (configs/prototype.json), and writes
+
+  docs/reproduction.md    the report: the issue's target table (paper, tolerance, jumpsim,
+                          deviation, within tolerance), the paper's trends each checked from
+                          the sweep CSVs with its verdict and the numbers behind it, which body
+                          the "leg" is, the figures, failed-status counts, jumpsim's version,
+                          and what does not match and why;
+  docs/reproduction.json  the same rows and trends, machine-readable; tests/test_reproduction.cpp
+                          re-simulates them and checks the report's claims.
+
+Every number in the report is computed here from those files; only the explanations are
+prose. Standard library only. Missing inputs are reported (in the report and on stderr), not
+fatal; exit 2 for bad arguments or unreadable files.
+"""
+
+import argparse
+import csv
+import json
+import math
+import os
+import sys
+
+FORMAT = "jumpsim-reproduction-1"
+
+# The issue's target table: (quantity, case, output, paper, tolerance, unit).
+# Run rows: case "epj" (the model as is) or "no_epj" (--set /epj/enabled=false).
+# Zero-crossing rows: case = the zero_*.json study (omega_final = 0 against its parameter).
+TARGETS = [
+    ("omega_final without EPJ", "no_epj", "omega_final", -3.46, 0.05, "rad/s"),
+    ("jump_height without EPJ", "no_epj", "jump_height", 0.4968, 0.005, "m"),
+    ("jump_distance without EPJ", "no_epj", "jump_distance", 1.46, 0.02, "m"),
+    ("omega_final with EPJ (baseline)", "epj", "omega_final", -0.37, 0.05, "rad/s"),
+    ("jump_height with EPJ", "epj", "jump_height", 0.4929, 0.005, "m"),
+    ("jump_distance with EPJ", "epj", "jump_distance", 1.50, 0.02, "m"),
+    ("omega_takeoff_body with EPJ", "epj", "omega_takeoff_body", -0.02, 0.05, "rad/s"),
+    ("omega_takeoff_leg with EPJ", "epj", "omega_takeoff_leg", 29.99, 1.0, "rad/s"),
+    ("zero-crossing in stiffness", "zero_stiffness", "omega_final", 1566.0, 0.01 * 1566.0, "N/m"),
+    ("zero-crossing in joint x", "zero_joint_x", "omega_final", 0.03035, 0.0003, "m"),
+    ("zero-crossing in joint y", "zero_joint_y", "omega_final", 0.0037, 0.0003, "m"),
+]
+TOLERANCE_TEXT = {"zero_stiffness": "1 %"}
+RUN_SET = {"epj": {}, "no_epj": {"/epj/enabled": False}}
+
+# How a value is shown in the Markdown (SI in the JSON): scale, unit, decimals.
+DISPLAY = {"rad/s": (1.0, "rad/s", 3), "m_height": (100.0, "cm", 2), "m_distance": (1.0, "m", 3),
+           "N/m": (1.0, "N/m", 1), "m_joint": (1000.0, "mm", 2)}
+
+# Trend criteria (the paper's words made numeric).
+OMEGA_TOL = 0.05        # rad/s: the table's omega tolerance, the noise allowed in "rises"/"falls"
+DISTANCE_TOL = 0.02     # m: the table's distance tolerance, for "grows"
+HEIGHT_CENTRE, HEIGHT_HALF = 0.49, 0.01   # m: "about 49 cm" = 49 cm +- 1 cm (twice the height tolerance)
+LITTLE_RATIO = 0.10     # "little": the no-EPJ spread at most 10 % of the EPJ spread over the same sweep
+CHECK_POINTS = 5        # evenly spaced points of each series re-simulated by the test (plus extremes)
+
+
+def warn(msg):
+    print(f"report.py: {msg}", file=sys.stderr)
+
+
+def fail(msg):
+    print(f"report.py: {msg}", file=sys.stderr)
+    sys.exit(2)
+
+
+def read_json(path, missing):
+    if not os.path.isfile(path):
+        missing.append(path)
+        warn(f"{path}: missing")
+        return None
+    try:
+        with open(path, encoding="utf-8") as f:
+            return json.load(f)
+    except (OSError, ValueError) as e:
+        fail(f"{path}: not readable JSON: {e}")
+
+
+def num(s):
+    t = s.strip().lower()
+    if t == "true":
+        return True
+    if t == "false":
+        return False
+    try:
+        return float(t)
+    except ValueError:
+        return None
+
+
+def finite(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+class Sweep:
+    """A jumpsim sweep CSV with its manifest (FILE.csv.json)."""
+
+    def __init__(self, name, path, missing):
+        self.name, self.path = name, path
+        self.rows, self.manifest = [], None
+        if not os.path.isfile(path):
+            missing.append(path)
+            warn(f"{path}: missing")
+            return
+        with open(path, newline="", encoding="utf-8") as f:
+            self.rows = list(csv.DictReader(f))
+        self.manifest = read_json(path + ".json", missing)
+        study = (self.manifest or {}).get("study") or {}
+        self.params = {a["name"]: a["param"] for a in study.get("axes", [])}
+        self.study_file = (self.manifest or {}).get("study_file")
+
+    def ok(self):
+        return bool(self.rows)
+
+    def series(self, x, output, fixed):
+        """[(x, value, status, index)] of the rows whose axes have the fixed values, in x order."""
+        out = []
+        for r in self.rows:
+            if all(num(r[k]) == v for k, v in fixed.items()):
+                out.append((num(r[x]), num(r[output]), r["status"], int(r["index"])))
+        out.sort(key=lambda t: t[0])
+        return out
+
+    def statuses(self):
+        counts = {}
+        for r in self.rows:
+            counts[r["status"]] = counts.get(r["status"], 0) + 1
+        return counts
+
+
+# ---------------------------------------------------------------------------------------------
+# formatting
+
+def display_of(unit, output):
+    if unit == "m":
+        if output in ("jump_height", "apex_height"):
+            return DISPLAY["m_height"]
+        if output == "jump_distance":
+            return DISPLAY["m_distance"]
+        return DISPLAY["m_joint"]
+    return DISPLAY[unit]
+
+
+def show(v, disp, signed=False, unit=True):
+    if v is None or not finite(v):
+        return "n/a"
+    scale, u, dec = disp
+    text = f"{v * scale:+.{dec}f}" if signed else f"{v * scale:.{dec}f}"
+    return f"{text} {u}" if unit else text
+
+
+def g(v, digits=4):
+    """A number for prose: 4 significant digits."""
+    if v is None or not finite(v):
+        return "n/a"
+    return f"{v:.{digits}g}"
+
+
+def mm(v):
+    return "n/a" if v is None or not finite(v) else f"{v * 1000:.2f} mm"
+
+
+def cm(v):
+    return "n/a" if v is None or not finite(v) else f"{v * 100:.2f} cm"
+
+
+# ---------------------------------------------------------------------------------------------
+# the target table
+
+def run_rows(runs):
+    rows = []
+    for quantity, case, output, paper, tol, unit in TARGETS:
+        if case not in RUN_SET:
+            continue
+        run = runs.get(case)
+        value = run.get(output) if run else None
+        status = run.get("status") if run else "missing"
+        if status != "ok":
+            value = None
+        rows.append(dict(quantity=quantity, case=case, output=output, paper=paper, tolerance=tol, unit=unit,
+                         kind="run", model="configs/prototype.json", set=RUN_SET[case], status=status,
+                         source=f"results/run_{case}.json"))
+        rows[-1]["value"] = value if finite(value) else None
+    return rows
+
+
+def zero_rows(zeros, studies):
+    rows = []
+    for quantity, case, output, paper, tol, unit in TARGETS:
+        if case in RUN_SET:
+            continue
+        z = zeros.get(case)
+        row = dict(quantity=quantity, case=case, output=output, paper=paper, tolerance=tol, unit=unit,
+                   kind="zero_crossing", study=f"configs/{case}.json", source=f"results/{case}.json")
+        if z is None:
+            row.update(value=None, status="missing", roots=[], note="not run")
+            rows.append(row)
+            continue
+        spec = studies.get(case) or {}
+        row.update(param=z.get("param"), bounds=z.get("bounds"), scan=spec.get("scan"),
+                   xtol_abs=spec.get("xtol_abs"), failed_scan_points=z.get("failed_scan_points", 0))
+        roots = z.get("roots", [])
+        crossings = [r for r in roots if r.get("kind") == "crossing"]
+        row["roots"] = [{"value": r.get("value"), "kind": r.get("kind")} for r in roots]
+        if crossings:
+            best = min(crossings, key=lambda r: abs(r["value"] - paper))
+            row.update(value=best["value"], status="ok", root_kind="crossing", root_output=best.get("output"),
+                       refined_bracket=best.get("refined_bracket"))
+            notes = []
+            if len(crossings) > 1:
+                notes.append(f"{len(crossings)} crossings in the range; the one nearest the paper's value is taken")
+            disc = [r for r in roots if r.get("kind") != "crossing"]
+            if disc:
+                notes.append(", ".join(f"{r['kind']} at {g(r['value'], 6)}" for r in disc) + " also found")
+            row["note"] = "; ".join(notes)
+        else:
+            row.update(value=None, status="no_crossing",
+                       note=(z.get("message") or "no zero crossing") +
+                            ("; " + ", ".join(f"{r['kind']} at {g(r['value'], 6)}" for r in roots) if roots else ""))
+        rows.append(row)
+    return rows
+
+
+def finish_rows(rows):
+    for r in rows:
+        v = r.get("value")
+        if finite(v):
+            r["deviation"] = v - r["paper"]
+            r["within"] = abs(r["deviation"]) <= r["tolerance"]
+        else:
+            r["value"], r["deviation"], r["within"] = None, None, False
+    return rows
+
+
+# ---------------------------------------------------------------------------------------------
+# trends
+
+def drawdown(values, rising):
+    """The largest drop from an earlier to a later point (rising) or rise (falling); 0 if none."""
+    worst, best = 0.0, None
+    for v in values:
+        if best is None:
+            best = v
+            continue
+        worst = max(worst, (best - v) if rising else (v - best))
+        best = max(best, v) if rising else min(best, v)
+    return worst
+
+
+def ok_points(series):
+    return [(x, v, i) for x, v, s, i in series if s == "ok" and finite(v)]
+
+
+def failed_counts(series):
+    counts = {}
+    for _, _, s, _ in series:
+        if s != "ok":
+            counts[s] = counts.get(s, 0) + 1
+    return counts
+
+
+def pick(n, extra=()):
+    """Indices of CHECK_POINTS evenly spaced points (ends included) plus the extra ones."""
+    if n == 0:
+        return []
+    idx = {round(i * (n - 1) / (CHECK_POINTS - 1)) for i in range(CHECK_POINTS)} if n > 1 else {0}
+    return sorted(idx | set(extra))
+
+
+def check_series(label, sweep, fixed, x, output, points, idx):
+    """A series of the test's re-check: the model, what is fixed, the parameter and the points."""
+    set_ = {sweep.params[k]: v for k, v in fixed.items()}
+    study = {}
+    if sweep.study_file and os.path.isfile(sweep.study_file):
+        with open(sweep.study_file, encoding="utf-8") as f:
+            study = json.load(f)
+    set_.update(study.get("set", {}))
+    model = (sweep.manifest or {}).get("model_file", "configs/prototype.json")
+    return {"label": label, "study": sweep.study_file, "model": model, "set": set_, "param": sweep.params[x],
+            "output": output, "x": [points[i][0] for i in idx], "values": [points[i][1] for i in idx]}
+
+
+def evaluate_check(kind, series, p):
+    """The criterion on the check series (the same as the test's); True/False."""
+    vals = [s["values"] for s in series]
+    if any(len(v) == 0 for v in vals):
+        return False
+    if kind in ("rises", "falls"):
+        v = vals[0]
+        rising = kind == "rises"
+        change = (v[-1] - v[0]) if rising else (v[0] - v[-1])
+        good = len(v) >= 2 and drawdown(v, rising) <= p["tolerance"] and change > p["tolerance"]
+        if p.get("sign_change"):
+            good = good and (v[0] < 0 < v[-1] if rising else v[0] > 0 > v[-1])
+        return good
+    if kind == "band":
+        return all(p["lo"] <= x <= p["hi"] for x in vals[0])
+    if kind == "below":
+        return len(vals[0]) == len(vals[1]) and all(a < b for a, b in zip(vals[0], vals[1]))
+    if kind == "little":
+        return (max(vals[1]) - min(vals[1])) <= p["ratio"] * (max(vals[0]) - min(vals[0]))
+    if kind == "negative":
+        return all(x < 0 for v in vals for x in v)
+    raise ValueError(kind)
+
+
+def trend(name, claim, criterion, holds, numbers, kind, params, series, text):
+    check = dict(kind=kind, series=series, **params)
+    check_holds = evaluate_check(kind, series, params) if series else False
+    if holds and not check_holds:
+        warn(f"trend {name}: holds on the sweep but not on its check points (a bug in report.py)")
+    return dict(name=name, claim=claim, criterion=criterion, holds=bool(holds), numbers=numbers,
+                check=check, text=text)
+
+
+def monotone_trend(name, claim, sweep, x, output, fixed, rising, tol, unit_fmt, sign_change, label):
+    series = sweep.series(x, output, fixed) if sweep.ok() else []
+    pts = ok_points(series)
+    vals = [v for _, v, _ in pts]
+    n = len(pts)
+    numbers = {"ok_points": n, "failed_points": failed_counts(series)}
+    if n < 2:
+        return trend(name, claim, "", False, numbers, "rises" if rising else "falls",
+                     {"tolerance": tol, "sign_change": sign_change}, [], f"{n} ok points: cannot be checked")
+    dd = drawdown(vals, rising)
+    change = vals[-1] - vals[0]
+    sign_changes = sum(1 for a, b in zip(vals, vals[1:]) if (a < 0) != (b < 0))
+    numbers.update(sweep_range=[series[0][0], series[-1][0]], ok_range=[pts[0][0], pts[-1][0]],
+                   first={"x": pts[0][0], "value": vals[0]}, last={"x": pts[-1][0], "value": vals[-1]},
+                   change=change, drawdown=dd, sign_changes=sign_changes,
+                   steps_up=sum(1 for a, b in zip(vals, vals[1:]) if b > a),
+                   steps_down=sum(1 for a, b in zip(vals, vals[1:]) if b < a))
+    good = dd <= tol and (change if rising else -change) > tol
+    if sign_change:
+        good = good and (vals[0] < 0 < vals[-1] if rising else vals[0] > 0 > vals[-1])
+        zero = None
+        for (xa, va, _), (xb, vb, _) in zip(pts, pts[1:]):
+            if (va < 0) != (vb < 0):
+                zero = xa + (xb - xa) * (0 - va) / (vb - va)
+                break
+        numbers["zero_interpolated"] = zero
+    word = "rises" if rising else "falls"
+    crit = (f"over the ok points of the sweep, no later point {'below' if rising else 'above'} an earlier one by more "
+            f"than {unit_fmt(tol, False)} (the table's tolerance) and the last {'above' if rising else 'below'} the first "
+            f"by more than that" + ("; the first negative (forward flip) and the last positive (backward flip)"
+                                    if sign_change else ""))
+    fx = fmt_axis(x)
+    text = (f"{n} ok points, {fx(pts[0][0])} .. {fx(pts[-1][0])}: {unit_fmt(vals[0])} -> {unit_fmt(vals[-1])} "
+            f"(change {unit_fmt(change)}); largest move against the trend {unit_fmt(dd, False)}; "
+            f"{numbers['steps_up']} steps up, {numbers['steps_down']} down")
+    if sign_change:
+        text += f"; {sign_changes} sign change(s)" + (f", first near {fx(numbers['zero_interpolated'])}"
+                                                      if numbers.get("zero_interpolated") is not None else "")
+    if numbers["failed_points"]:
+        text += "; not ok (left out): " + status_text(numbers["failed_points"])
+    extra = [0, n - 1]
+    series_check = [check_series(label, sweep, fixed, x, output, pts, pick(n, extra))]
+    return trend(name, claim, crit, good, numbers, word, {"tolerance": tol, "sign_change": sign_change},
+                 series_check, text)
+
+
+def fmt_axis(x):
+    if x == "stiffness":
+        return lambda v: "n/a" if v is None else f"{v:.0f} N/m"
+    return mm
+
+
+def status_text(counts):
+    return ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
+
+
+def omega_fmt(v, signed=True):
+    return f"{v:+.3f} rad/s" if signed else f"{v:.3f} rad/s"
+
+
+def dist_fmt(v, signed=True):
+    return f"{v:+.3f} m" if signed else f"{v:.3f} m"
+
+
+def paired(a, b):
+    """Points of two series at the same x, both ok."""
+    bx = {x: (v, i) for x, v, i in ok_points(b)}
+    return [(x, v, bx[x][0]) for x, v, _ in ok_points(a) if x in bx]
+
+
+def trends(sw):
+    out = []
+    k, jx, jy = sw["sweep_stiffness"], sw["sweep_joint_x"], sw["sweep_joint_y"]
+    on, off = {"epj": True}, {"epj": False}
+
+    out.append(monotone_trend(
+        "omega_rises_with_stiffness", "omega_final rises with stiffness: forward flip, zero, backward flip",
+        k, "stiffness", "omega_final", on, True, OMEGA_TOL, omega_fmt, True, "with EPJ"))
+
+    # jump height about 49 cm over the stiffness range
+    s = k.series("stiffness", "jump_height", on) if k.ok() else []
+    pts = ok_points(s)
+    lo, hi = HEIGHT_CENTRE - HEIGHT_HALF, HEIGHT_CENTRE + HEIGHT_HALF
+    if pts:
+        vals = [v for _, v, _ in pts]
+        imin, imax = vals.index(min(vals)), vals.index(max(vals))
+        numbers = {"ok_points": len(pts), "min": min(vals), "max": max(vals), "spread": max(vals) - min(vals),
+                   "sweep_range": [s[0][0], s[-1][0]], "ok_range": [pts[0][0], pts[-1][0]],
+                   "band": [lo, hi], "failed_points": failed_counts(s)}
+        text = (f"{len(pts)} ok points, {pts[0][0]:.0f} .. {pts[-1][0]:.0f} N/m: height {cm(min(vals))} .. "
+                f"{cm(max(vals))} (spread {cm(max(vals) - min(vals))})")
+        if numbers["failed_points"]:
+            text += "; not ok (left out): " + status_text(numbers["failed_points"])
+        out.append(trend("height_about_49cm", "jump height stays about 49 cm over the stiffness range",
+                         f"every ok point of the EPJ stiffness sweep within {cm(lo)} .. {cm(hi)} "
+                         "(49 cm +- 1 cm, twice the table's height tolerance)",
+                         all(lo <= v <= hi for v in vals), numbers, "band", {"lo": lo, "hi": hi},
+                         [check_series("with EPJ", k, on, "stiffness", "jump_height", pts,
+                                       pick(len(pts), [imin, imax]))], text))
+    else:
+        out.append(trend("height_about_49cm", "jump height stays about 49 cm over the stiffness range", "", False,
+                         {"ok_points": 0}, "band", {"lo": lo, "hi": hi}, [], "no ok points"))
+
+    # below / above the no-EPJ value at the same stiffness
+    for name, claim, output, epj_below in (
+            ("height_below_no_epj", "jump height with the EPJ below the no-EPJ height at every stiffness",
+             "jump_height", True),
+            ("distance_above_no_epj", "jump distance with the EPJ above the no-EPJ distance at every stiffness "
+             "(the paper's summary: EPJ sacrifices a little height and gains distance)", "jump_distance", False)):
+        a = k.series("stiffness", output, on) if k.ok() else []
+        b = k.series("stiffness", output, off) if k.ok() else []
+        pp = paired(a, b)
+        f = cm if output == "jump_height" else (lambda v: f"{v:.3f} m")
+        fm = (lambda v: f"{v * 100:.3g} cm") if output == "jump_height" else (lambda v: f"{v:.3g} m")
+        if not pp:
+            out.append(trend(name, claim, "", False, {"pairs": 0}, "below", {}, [], "no pairs of ok points"))
+            continue
+        margins = [(e - n) if epj_below else (n - e) for _, e, n in pp]   # < 0 where the claim holds
+        worst = max(range(len(pp)), key=lambda i: margins[i])
+        numbers = {"pairs": len(pp), "worst_margin": margins[worst], "worst_at": pp[worst][0],
+                   "epj_range": [min(e for _, e, _ in pp), max(e for _, e, _ in pp)],
+                   "no_epj_range": [min(n for _, _, n in pp), max(n for _, _, n in pp)]}
+        rel = "below" if epj_below else "above"
+        text = (f"{len(pp)} stiffnesses with both ok: with EPJ {f(numbers['epj_range'][0])} .. "
+                f"{f(numbers['epj_range'][1])}, without {f(numbers['no_epj_range'][0])} .. "
+                f"{f(numbers['no_epj_range'][1])}; closest approach {fm(abs(margins[worst]))} "
+                f"{rel if margins[worst] < 0 else 'on the wrong side'} at {pp[worst][0]:.0f} N/m")
+        idx = pick(len(pp), [worst])
+        pts_e = [(x, e, 0) for x, e, _ in pp]
+        pts_n = [(x, n, 0) for x, _, n in pp]
+        lower, upper = (pts_e, pts_n) if epj_below else (pts_n, pts_e)
+        series = [check_series("lower" + (" (with EPJ)" if epj_below else " (without EPJ)"), k,
+                               on if epj_below else off, "stiffness", output, lower, idx),
+                  check_series("upper" + (" (without EPJ)" if epj_below else " (with EPJ)"), k,
+                               off if epj_below else on, "stiffness", output, upper, idx)]
+        out.append(trend(name, claim, f"at every stiffness where both jumps are ok, the EPJ {output} strictly "
+                         f"{rel} the no-EPJ one", all(m < 0 for m in margins), numbers, "below", {}, series, text))
+
+    out.append(monotone_trend(
+        "distance_grows_with_stiffness", "jump distance grows with stiffness",
+        k, "stiffness", "jump_distance", on, True, DISTANCE_TOL, dist_fmt, False, "with EPJ"))
+    out.append(monotone_trend(
+        "omega_rises_with_joint_x", "omega_final rises with joint x (with EPJ)",
+        jx, "joint_x", "omega_final", on, True, OMEGA_TOL, omega_fmt, False, "with EPJ"))
+    out.append(monotone_trend(
+        "omega_falls_with_joint_y", "omega_final falls with joint y (with EPJ)",
+        jy, "joint_y", "omega_final", on, False, OMEGA_TOL, omega_fmt, False, "with EPJ"))
+
+    # without EPJ the joint position changes omega_final little
+    for axis, sweep in (("joint_x", jx), ("joint_y", jy)):
+        name = f"no_epj_{axis}_little"
+        claim = f"without EPJ, {axis.replace('_', ' ')} changes omega_final little"
+        a = ok_points(sweep.series(axis, "omega_final", on)) if sweep.ok() else []
+        b = ok_points(sweep.series(axis, "omega_final", off)) if sweep.ok() else []
+        if not a or not b:
+            out.append(trend(name, claim, "", False, {}, "little", {"ratio": LITTLE_RATIO}, [], "no ok points"))
+            continue
+        va, vb = [v for _, v, _ in a], [v for _, v, _ in b]
+        sa, sb = max(va) - min(va), max(vb) - min(vb)
+        numbers = {"spread_epj": sa, "spread_no_epj": sb, "ratio": sb / sa if sa > 0 else None,
+                   "no_epj_range": [min(vb), max(vb)], "epj_range": [min(va), max(va)],
+                   "ok_points_epj": len(a), "ok_points_no_epj": len(b)}
+        text = (f"without EPJ omega_final spans {omega_fmt(min(vb))} .. {omega_fmt(max(vb))} (spread {sb:.3f} rad/s, "
+                f"{len(b)} ok points); with EPJ {omega_fmt(min(va))} .. {omega_fmt(max(va))} (spread {sa:.3f} rad/s, "
+                f"{len(a)} ok points): ratio " + (f"{sb / sa:.3f}" if sa > 0 else "n/a"))
+        series = [check_series("with EPJ", sweep, on, axis, "omega_final", a,
+                               pick(len(a), [va.index(min(va)), va.index(max(va))])),
+                  check_series("without EPJ", sweep, off, axis, "omega_final", b,
+                               pick(len(b), [vb.index(min(vb)), vb.index(max(vb))]))]
+        out.append(trend(name, claim, f"the spread (max - min) of omega_final without EPJ over the {axis} sweep is at "
+                         f"most {LITTLE_RATIO:.0%} of its spread with EPJ over the same sweep",
+                         sa > 0 and sb <= LITTLE_RATIO * sa, numbers, "little", {"ratio": LITTLE_RATIO}, series, text))
+
+    # without EPJ always a forward flip (the paper's Fig. 4 text)
+    series, worst, n = [], None, 0
+    for axis, sweep in (("joint_x", jx), ("joint_y", jy)):
+        b = ok_points(sweep.series(axis, "omega_final", off)) if sweep.ok() else []
+        if not b:
+            continue
+        vb = [v for _, v, _ in b]
+        n += len(b)
+        imax = vb.index(max(vb))
+        worst = max(worst, (max(vb), axis, b[imax][0])) if worst else (max(vb), axis, b[imax][0])
+        series.append(check_series(f"without EPJ, {axis}", sweep, off, axis, "omega_final", b, pick(len(b), [imax])))
+    if series:
+        text = (f"{n} ok no-EPJ points over the joint x and y sweeps; the highest omega_final {omega_fmt(worst[0])} "
+                f"at {worst[1]} = {mm(worst[2])}")
+        out.append(trend("no_epj_always_forward_flip",
+                         "without EPJ the robot always flips forward (omega_final < 0), whatever the joint position",
+                         "every ok no-EPJ point of the joint x and y sweeps has omega_final < 0", worst[0] < 0,
+                         {"points": n, "max": worst[0], "max_at": {worst[1]: worst[2]}}, "negative", {}, series, text))
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# the Markdown
+
+def leg_text(model, run_epj):
+    outs = model.get("outputs", {})
+    leg, body = outs.get("leg"), outs.get("body")
+    epj = model.get("epj", {})
+    info = {"leg": leg, "body": body, "epj_module": epj.get("module"), "same_rate_at_takeoff": []}
+    lines = [f"The model's `outputs.leg` is **`{leg}`** (`outputs.body` is `{body}`); "
+             f"`epj.module`, the rear frame that turns about O, is `{epj.get('module')}`."]
+    rates = (run_epj or {}).get("omega_takeoff_bodies") or {}
+    if leg in rates and finite(rates[leg]):
+        w = rates[leg]
+        group = sorted(b for b, v in rates.items() if finite(v) and abs(v - w) <= 1e-9 * max(1.0, abs(w)))
+        info["same_rate_at_takeoff"] = group
+        info["omega_takeoff_leg"] = w
+        lines.append("At take-off with the EPJ the bodies turn at " +
+                     ", ".join(f"`{b}` {omega_fmt(v)}" for b, v in sorted(rates.items())) + ".")
+        if len(group) > 1:
+            lines.append(f"{', '.join(f'`{b}`' for b in group)} turn together ({omega_fmt(w)}): the leg stop has "
+                         "locked the knee at take-off and the six-bar coupling ties the hip to the knee, so the "
+                         "rear frame and the leg links are one rigid part, the paper's mechanism A "
+                         "(leg + rear frame, CoM_A, its Fig. 2(b)); the body is mechanism B. That rigid part is the "
+                         "\"leg\" whose rate the paper quotes in Fig. 3(b), and the table's omega_takeoff_leg is "
+                         f"`{leg}`'s rate.")
+    return "\n".join(lines), info
+
+
+def spring_facts(model):
+    epj = model.get("epj", {})
+    try:
+        cd = math.sqrt(epj["l_oc"] ** 2 + epj["l_od"] ** 2 - 2 * epj["l_oc"] * epj["l_od"] * math.cos(epj["phi0"]))
+    except (KeyError, TypeError):
+        return {}
+    return {"cd_shut": cd, "natural_length": epj.get("natural_length"),
+            "preload": "compression" if epj.get("natural_length", 0) > cd else "tension or slack",
+            "opens": epj.get("opens", "counterclockwise"), "module_origin": epj.get("module_origin")}
+
+
+def md_table(header, rows):
+    out = ["| " + " | ".join(header) + " |", "|" + "|".join(" --- " for _ in header) + "|"]
+    out += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    return "\n".join(out)
+
+
+def write_md(path, ctx):
+    rows, trs, model = ctx["rows"], ctx["trends"], ctx["model"]
+    figdir = os.path.relpath(ctx["figures"], os.path.dirname(os.path.abspath(path)) or ".")
+    epj = model.get("epj", {})
+    L = []
+    L.append("# Reproducing the seed paper with jumpsim")
+    L.append("")
+    L.append("<!-- Generated by scripts/report.py from jumpsim's outputs (scripts/reproduce.sh). Do not edit: "
+             "re-run scripts/reproduce.sh. -->")
+    L.append("")
+    L.append("Li et al., *Modeling and Simulation of an Elastic Passive Joint for Non-flipping Jumping Robot*: "
+             "issue 5's target table and trends, checked against jumpsim on "
+             f"`{ctx['model_file']}`. Generated by `scripts/reproduce.sh` (which runs every study, then "
+             "`scripts/report.py`); every number below is read from jumpsim's outputs in `results/`, none is typed. "
+             "The machine-readable twin is [`reproduction.json`](reproduction.json), which "
+             "`tests/test_reproduction.cpp` re-simulates.")
+    L.append("")
+    vers = ctx["versions"]
+    L.append("**jumpsim**: " + "; ".join(f"version {v} commit `{c}` ({n} output files)" for (v, c), n in vers.items())
+             + (" - outputs from more than one build!" if len(vers) > 1 else "") + ".")
+    L.append(f"**Model**: `{ctx['model_file']}` ({model.get('name', '')}): baseline EPJ stiffness "
+             f"{g(epj.get('stiffness'))} N/m, joint O at x = {mm(epj.get('joint_x'))}, y = {mm(epj.get('joint_y'))}.")
+    if ctx["missing"]:
+        L.append("")
+        L.append("**Missing inputs** (not run; their rows and trends are marked n/a): " +
+                 ", ".join(f"`{m}`" for m in ctx["missing"]))
+    L.append("")
+
+    # target table
+    L.append("## Target table")
+    L.append("")
+    trows = []
+    n_in = 0
+    for r in rows:
+        disp = display_of(r["unit"], r["output"] if r["kind"] == "run" else "joint")
+        tol = TOLERANCE_TEXT.get(r["case"], show(r["tolerance"], disp))
+        if r["case"] == "zero_stiffness":
+            tol = f"1 % ({show(r['tolerance'], disp)})"
+        val = show(r["value"], disp) if r["value"] is not None else f"n/a ({r.get('status')})"
+        dev = show(r["deviation"], disp, signed=True)
+        if r["deviation"] is not None and abs(r["paper"]) > r["tolerance"]:
+            dev += f" ({100 * r['deviation'] / abs(r['paper']):+.1f} %)"
+        n_in += bool(r["within"])
+        trows.append([r["quantity"], show(r["paper"], disp), tol, val, dev, "yes" if r["within"] else "**no**"])
+    L.append(md_table(["quantity", "paper", "tolerance", "jumpsim", "deviation", "within tolerance"], trows))
+    L.append("")
+    L.append(f"**{n_in} of {len(rows)} rows within tolerance.** Rows 1-8 are one jump each "
+             "(`jumpsim run configs/prototype.json --json`, with `--set /epj/enabled=false` for the rows without "
+             "EPJ: `results/run_no_epj.json`, `results/run_epj.json`); heights are jump_height (the CoM's rise from "
+             "the crouched start), distances jump_distance (the CoM's travel to landing). Rows 9-11 are the zero "
+             "crossings of omega_final found by `jumpsim optimize configs/zero_*.json` (scan, then NLopt inside the "
+             "bracket), each with the other parameters at the baseline:")
+    L.append("")
+    for r in rows:
+        if r["kind"] != "zero_crossing":
+            continue
+        b = r.get("bounds") or [None, None]
+        disp = display_of(r["unit"], "joint")
+        t = (f"- {r['quantity']} (`{r['study']}`, `{r.get('param')}` in {show(b[0], disp)} .. {show(b[1], disp)}, "
+             f"{r.get('scan')} scan points, xtol {g(r.get('xtol_abs'))}): ")
+        if r["value"] is not None:
+            t += f"crossing at {show(r['value'], (disp[0], disp[1], disp[2] + 3))}"
+        else:
+            t += "no crossing"
+        if r.get("failed_scan_points"):
+            t += f"; {r['failed_scan_points']} scanned points failed"
+        if r.get("note"):
+            t += f"; {r['note']}"
+        L.append(t + ".")
+    L.append("")
+    L.append("The test `tests/test_reproduction.cpp` re-runs these rows in-process and fails if a row marked within "
+             "tolerance leaves it, or if any value moves from the one above by more than 1e-6 relative "
+             "(one jump) or 1e-4 relative (zero crossings).")
+    L.append("")
+
+    # leg
+    L.append("## Which body is the \"leg\"")
+    L.append("")
+    L.append(ctx["leg_text"])
+    L.append("")
+
+    # trends
+    L.append("## The paper's trends")
+    L.append("")
+    L.append("Each checked on the ok rows of the sweep CSVs (`results/sweep_stiffness.csv`, `sweep_joint_x.csv`, "
+             "`sweep_joint_y.csv`; rows that failed are left out and counted). A few points of each (listed in "
+             "`reproduction.json` under `check`) are re-simulated by the test, which re-applies the same criterion.")
+    L.append("")
+    L.append(md_table(["trend", "holds", "numbers"],
+                      [[t["claim"], "yes" if t["holds"] else "**no**", t["text"]] for t in trs]))
+    L.append("")
+    L.append("Criteria (the paper's words made numeric):")
+    L.append("")
+    for t in trs:
+        if t["criterion"]:
+            L.append(f"- *{t['name']}*: {t['criterion']}.")
+    L.append("")
+
+    # figures
+    L.append("## Figures")
+    L.append("")
+    grid = ctx["sweeps"]["sweep_grid_xyk"]
+    kslice = nearest_axis(grid, "stiffness", epj.get("stiffness"))
+    yslice = nearest_axis(grid, "joint_y", epj.get("joint_y"))
+    figs = [
+        ("fig3_trajectory.png", "Fig. 3: the jump with (a-c) and without (d-f) the EPJ: the sequence, the take-off "
+         "stage with the paths of the joints, and every body's angular velocity against time "
+         "(`results/run_epj.csv`, `results/run_no_epj.csv`)."),
+        ("fig4_joint_x.png", "Fig. 4(a): omega_final against the x of the EPJ joint O, with and without EPJ "
+         "(`results/sweep_joint_x.csv`); the paper's 30.35 mm and the prototype's x marked."),
+        ("fig4_joint_y.png", "Fig. 4(b): omega_final against the y of O (`results/sweep_joint_y.csv`); the paper's "
+         "3.7 mm and the prototype's y marked."),
+        ("fig5_stiffness.png", "Fig. 5: omega_final, jump height and distance against the EPJ stiffness, with and "
+         "without EPJ (`results/sweep_stiffness.csv`); the paper's 1566 N/m and the prototype's stiffness marked."),
+        ("k_vs_joint_x.png", "Not in the paper: the non-flipping design curve k*(joint_x) (`results/trace_k_vs_x.csv`, "
+         "dashed) over the heat map of omega_final against joint x and stiffness from `results/sweep_grid_xyk.csv` "
+         f"at the grid's joint y nearest the prototype's ({mm(yslice)}; the trace is at {mm(epj.get('joint_y'))})."),
+        ("heatmap_xy.png", "Not in the paper: omega_final over joint x and y at the grid's stiffness nearest the "
+         f"baseline ({g(kslice)} N/m; baseline {g(epj.get('stiffness'))} N/m), with its zero contour "
+         "(`results/sweep_grid_xyk.csv`)."),
+        ("landing_pitch_robustness.png", "Not in the paper: landing pitch under manufacturing scatter "
+         f"(`results/robustness.csv`): {ctx['robust_text']}."),
+        ("landing_pitch_xy.png", f"Not in the paper: landing pitch over joint x and y at {g(kslice)} N/m "
+         "(`results/sweep_grid_xyk.csv`)."),
+    ]
+    trace = ctx.get("trace_text")
+    for f, cap in figs:
+        ok = os.path.isfile(os.path.join(ctx["figures"], f))
+        L.append(f"![{f}]({figdir}/{f})" if ok else f"*(figure {f} missing)*")
+        L.append("")
+        L.append(cap + (f" {trace}" if f == "k_vs_joint_x.png" and trace else ""))
+        L.append("")
+
+    # statuses
+    L.append("## Failed points")
+    L.append("")
+    srows = []
+    for name, s in ctx["sweeps"].items():
+        if not s.ok():
+            srows.append([f"`{name}`", "missing", "", ""])
+            continue
+        st = s.statuses()
+        bad = {k: v for k, v in st.items() if k != "ok"}
+        srows.append([f"`configs/{name}.json`", len(s.rows), st.get("ok", 0), status_text(bad) or "none"])
+    for name, z in ctx["zeros"].items():
+        if z is None:
+            continue
+        if "curve" in z:
+            failed = sum(c.get("failed_scan_points", 0) for c in z["curve"])
+            scanned = sum(len(c.get("scan", [])) for c in z["curve"])
+            none = sum(1 for c in z["curve"] if not c.get("roots"))
+            srows.append([f"`configs/{name}.json`", f"{z.get('simulations')} simulations ({scanned} scanned)",
+                          scanned - failed, f"{failed} scanned points failed; {none} trace values without a root"])
+        else:
+            bad = {}
+            for p in z.get("scan", []):
+                if p.get("status") != "ok":
+                    bad[p.get("status")] = bad.get(p.get("status"), 0) + 1
+            srows.append([f"`configs/{name}.json`", f"{z.get('simulations')} simulations ({len(z.get('scan', []))} scanned)",
+                          len(z.get("scan", [])) - sum(bad.values()), (status_text(bad) or "none") + " (scan)"])
+    L.append(md_table(["study", "points", "ok", "not ok, by status"], srows))
+    L.append("")
+    L.append("A failed point is a result: `no_relock` means the EPJ did not swing shut before landing, "
+             "`invalid_model` that the point's geometry is refused (a body below the ground), `slip` that the foot "
+             "slid, `no_takeoff`/`timeout` that the jump did not complete.")
+    L.append("")
+
+    # calibration
+    if ctx.get("calibration") is not None:
+        L.append("## Calibration (`--calibrate`)")
+        L.append("")
+        L.append(ctx["calibration"])
+        L.append("")
+
+    # what does not match
+    L.append("## What does not match, and why")
+    L.append("")
+    bad_rows = [r for r in rows if not r["within"]]
+    bad_trends = [t for t in trs if not t["holds"]]
+    if not bad_rows and not bad_trends:
+        L.append("Every row is within tolerance and every trend holds.")
+    else:
+        L.append("Generated from the table and the trends above:")
+        L.append("")
+        for r in bad_rows:
+            disp = display_of(r["unit"], r["output"] if r["kind"] == "run" else "joint")
+            if r["value"] is None:
+                L.append(f"- **{r['quantity']}**: no value ({r.get('status')}{'; ' + r['note'] if r.get('note') else ''}).")
+            else:
+                L.append(f"- **{r['quantity']}**: {show(r['value'], disp)} against {show(r['paper'], disp)}, off by "
+                         f"{show(abs(r['deviation']), disp)} = {abs(r['deviation']) / r['tolerance']:.1f} x the tolerance.")
+        for t in bad_trends:
+            L.append(f"- trend **{t['claim']}** does not hold: {t['text']}.")
+    partial = [t for t in trs if t["holds"] and t["numbers"].get("failed_points")]
+    if partial:
+        L.append("")
+        L.append("Trends that hold only on part of their sweep (the other points failed, generated):")
+        L.append("")
+        for t in partial:
+            nb = t["numbers"]
+            fx = fmt_axis(t["check"]["series"][0]["param"].split("/")[-1]) if t["check"]["series"] else g
+            L.append(f"- **{t['claim']}**: checked on {fx(nb['ok_range'][0])} .. {fx(nb['ok_range'][1])} of the sweep's "
+                     f"{fx(nb['sweep_range'][0])} .. {fx(nb['sweep_range'][1])}; not ok: {status_text(nb['failed_points'])}.")
+    L.append("")
+    sf = ctx["spring"]
+    L.append("Facts of the model that the explanation below refers to (generated): the EPJ spring is "
+             + (f"{mm(sf.get('natural_length'))} long unloaded and {mm(sf.get('cd_shut'))} long (CD) with the EPJ "
+                f"shut, so it is preloaded in **{sf.get('preload')}**; the EPJ opens **{sf.get('opens')}**; "
+                if sf else "")
+             + ("`epj.module_origin` is **set** " + f"({mm(sf['module_origin'][0])}, {mm(sf['module_origin'][1])}): "
+                "moving O moves only the axis" if sf.get("module_origin") else
+                "`epj.module_origin` is **not set**: moving O moves the whole rear frame and the leg with it")
+             + ".")
+    L.append("")
+    L.append(EXPLANATION)
+    L.append("")
+    with open(path, "w", encoding="utf-8") as f:
+        f.write("\n".join(L))
+
+
+EXPLANATION = """Why (hand-written; the research note `/work/research/RESEARCH.md` has the measurements behind it):
+
+- **The flight cannot change omega_final.** After take-off only internal forces act, so the angular momentum
+  about the CoM is fixed; the relock at phi0 is a plastic impact between body and rear frame that keeps it, and
+  the relocked robot has the rigid robot's shape. So omega_final = H_takeoff / I_rigid: the EPJ acts only through
+  the stance, by moving the line of action of the ground force relative to the CoM. The paper's in-flight
+  equations (4)-(6) describe how the body's and the leg's rates exchange in the air, not the final rate; the
+  rates at take-off (omega_takeoff_body, omega_takeoff_leg) depend on how the joint force at O loads the body in
+  stance, which the paper's CAD-derived Simscape model resolves with details (contact geometry, stop
+  compliance, the foot) that its text does not give.
+- **Opening sense and compression preload.** With the module and leg light and the foot pinned at G, the ground
+  force's line passes at M_spring / |F| from O. A spring that only resists the opening (tension) moves that line
+  from GO towards the rigid robot's line as the stiffness grows, so omega_final would run monotonically towards
+  the rigid value: it could either suppress the flip or rise with k through zero, not both as the paper shows. A
+  spring preloaded in compression (natural length longer than CD when shut) pushes the EPJ open, the harder and
+  earlier the stiffer it is, so omega_final moves away from the rigid value as k grows: forward flip at low k,
+  zero, backward flip at high k. Above some stiffness the EPJ does not swing shut before landing (`no_relock`),
+  which limits the stiffness range that can be covered. The sense that suppresses the forward flip is clockwise
+  in jumpsim's frame (x forward); the paper's "counter-clockwise moment on the leg" fits if its figures face left.
+- **Moving O moves only the axis (`epj.module_origin`).** The paper's Fig. 4 has the joint position change
+  omega_final little without the EPJ. If moving O moves the rear frame, the leg and the foot (jumpsim's default),
+  the rigid robot itself changes: a small shift of the foot across the thrust line changes its spin a lot.
+  In a CAD-derived multibody model moving a revolute joint moves its frames, not the parts; `module_origin`
+  models that (O is only the axis, the spring's C and D move with it, no mass moves). The signs of the Fig. 4
+  trends follow from the line through G and O: O forward flattens it (omega_final rises with x), O up steepens
+  it (falls with y); the zero crossings are where it passes through the CoM.
+- **The zero crossings in x and y** are tied to the CoM position and the leg's geometry, which the paper does not
+  give: a calibration that fits the one-jump rows does not pin where the line through G and O passes through the
+  CoM, so these rows are the most sensitive to the reconstructed geometry."""
+
+
+def nearest_axis(sweep, axis, value):
+    if not sweep.ok() or value is None:
+        return None
+    vals = sorted({num(r[axis]) for r in sweep.rows})
+    return min(vals, key=lambda v: abs(v - value))
+
+
+def calibration_text(cal, model):
+    if cal is None:
+        return "`--calibration` was given but the file is missing."
+    lines = []
+    lines.append(f"`jumpsim optimize configs/calibrate_prototype.json`: objective {g(cal.get('objective'), 6)} "
+                 f"(sum of weighted squared residuals), {cal.get('evaluations')} evaluations, "
+                 f"{cal.get('failed_evaluations')} failed; the fitted model is `{cal.get('model_file') or 'results/calibrate_prototype.model.json'}`.")
+    lines.append("")
+    params = (cal.get("optimize") or {}).get("parameters", [])
+    fitted = cal.get("fitted") or {}
+    rows = []
+    for p in params:
+        ptr = p.get("param")
+        committed = None
+        try:
+            node = model
+            for tok in ptr.strip("/").split("/"):
+                node = node[int(tok)] if isinstance(node, list) else node[tok.replace("~1", "/").replace("~0", "~")]
+            committed = node
+        except (KeyError, IndexError, ValueError, TypeError):
+            pass
+        fv = fitted.get(p.get("name"))
+        same = finite(fv) and finite(committed) and abs(fv - committed) <= 1e-9 * max(1.0, abs(committed))
+        rows.append([p.get("name"), f"`{ptr}`", g(fv, 8), g(committed, 8), "yes" if same else "**no**"])
+    if rows:
+        lines.append("Fitted parameters against the committed `configs/prototype.json`:")
+        lines.append("")
+        lines.append(md_table(["parameter", "pointer", "fitted", "committed", "same"], rows))
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(
+        description="Write docs/reproduction.md and docs/reproduction.json from jumpsim's outputs "
+                    "(run by scripts/reproduce.sh). Standard library only.",
+        epilog="Inputs in RESULTS: run_epj.json, run_no_epj.json (jumpsim run --json), sweep_stiffness.csv, "
+               "sweep_joint_x.csv, sweep_joint_y.csv, sweep_grid_xyk.csv, robustness.csv (each with its .csv.json "
+               "manifest), zero_stiffness.json, zero_joint_x.json, zero_joint_y.json, trace_k_vs_x.json "
+               "(jumpsim optimize --out). Missing inputs are reported, not fatal. Exit 0, or 2 for bad input.")
+    p.add_argument("--results", default="results", help="folder with jumpsim's outputs (default: results)")
+    p.add_argument("--model", default="configs/prototype.json", help="the model that was run (default: configs/prototype.json)")
+    p.add_argument("--md", default="docs/reproduction.md", help="report to write (default: docs/reproduction.md)")
+    p.add_argument("--json", default="docs/reproduction.json", help="machine-readable report (default: docs/reproduction.json)")
+    p.add_argument("--figures", default="docs/figures", help="folder of the PNGs to embed (default: docs/figures)")
+    p.add_argument("--calibration", help="result of jumpsim optimize configs/calibrate_prototype.json, to include")
+    a = p.parse_args(argv)
+
+    missing = []
+    if not os.path.isfile(a.model):
+        fail(f"{a.model}: no such file")
+    model = read_json(a.model, missing)
+    res = lambda f: os.path.join(a.results, f)
+    runs = {c: read_json(res(f"run_{c}.json"), missing) for c in RUN_SET}
+    sweeps = {n: Sweep(n, res(f"{n}.csv"), missing)
+              for n in ("sweep_stiffness", "sweep_joint_x", "sweep_joint_y", "sweep_grid_xyk", "robustness")}
+    zeros = {n: read_json(res(f"{n}.json"), missing) for n in ("zero_stiffness", "zero_joint_x", "zero_joint_y", "trace_k_vs_x")}
+    studies = {}
+    for n in ("zero_stiffness", "zero_joint_x", "zero_joint_y"):
+        path = os.path.join(os.path.dirname(a.model), f"{n}.json")
+        if os.path.isfile(path):
+            with open(path, encoding="utf-8") as f:
+                studies[n] = json.load(f).get("optimize", {})
+
+    rows = finish_rows(run_rows(runs) + zero_rows(zeros, studies))
+    trs = trends(sweeps)
+
+    versions = {}
+    for s in sweeps.values():
+        j = (s.manifest or {}).get("jumpsim")
+        if j:
+            key = (j.get("version"), j.get("commit"))
+            versions[key] = versions.get(key, 0) + 1
+    for z in zeros.values():
+        j = (z or {}).get("jumpsim")
+        if j:
+            key = (j.get("version"), j.get("commit"))
+            versions[key] = versions.get(key, 0) + 1
+
+    leg, leg_info = leg_text(model, runs.get("epj"))
+    rob = sweeps["robustness"]
+    robust_text = "not run"
+    if rob.ok():
+        nf = [num(r["no_flip"]) for r in rob.rows if "no_flip" in r]
+        landed = [v for v in nf if v is not None and not (isinstance(v, float) and math.isnan(v))]
+        good = sum(1 for v in landed if v is True or v == 1.0)
+        robust_text = (f"{good} of {len(rob.rows)} samples ({100 * good / len(rob.rows):.1f} %) land without flipping "
+                       f"(|landing pitch| < 90 deg), {len(landed) - good} flip, {len(rob.rows) - len(landed)} did not land")
+    trace_text = None
+    tr = zeros.get("trace_k_vs_x")
+    if tr and tr.get("curve"):
+        pts = [(c[tr["trace"]["name"]], r["value"]) for c in tr["curve"] for r in c.get("roots", [])
+               if r.get("kind") == "crossing"]
+        none = [c[tr["trace"]["name"]] for c in tr["curve"] if not c.get("roots")]
+        if pts:
+            trace_text = (f"k* runs from {pts[0][1]:.0f} N/m at {mm(pts[0][0])} to {pts[-1][1]:.0f} N/m at "
+                          f"{mm(pts[-1][0])} ({len(pts)} crossings over {len(tr['curve'])} joint x values"
+                          + (f"; no crossing in the stiffness range at {', '.join(mm(v) for v in none)}" if none else "")
+                          + ").")
+    ctx = dict(rows=rows, trends=trs, model=model, model_file=a.model, figures=a.figures, versions=versions,
+               missing=missing, sweeps=sweeps, zeros=zeros, leg_text=leg, robust_text=robust_text,
+               trace_text=trace_text, spring=spring_facts(model))
+    if a.calibration:
+        ctx["calibration"] = calibration_text(read_json(a.calibration, missing), model)
+
+    for path in (a.md, a.json):
+        os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    doc = {
+        "format": FORMAT,
+        "generated_by": "scripts/report.py",
+        "model_file": a.model,
+        "model": model,
+        "jumpsim": [{"version": v, "commit": c, "files": n} for (v, c), n in versions.items()],
+        "missing_inputs": missing,
+        "rows": [{k: r.get(k) for k in ("quantity", "case", "output", "paper", "tolerance", "value", "deviation",
+                                        "within", "unit", "kind", "status", "model", "set", "study", "param",
+                                        "bounds", "roots", "source") if k in r} for r in rows],
+        "trends": [{k: t[k] for k in ("name", "claim", "holds", "criterion", "numbers", "check")} for t in trs],
+        "leg": leg_info,
+        "statuses": {n: s.statuses() for n, s in sweeps.items() if s.ok()},
+    }
+    with open(a.json, "w", encoding="utf-8") as f:
+        json.dump(doc, f, indent=1, allow_nan=False)
+        f.write("\n")
+    write_md(a.md, ctx)
+    n_in = sum(1 for r in rows if r["within"])
+    print(f"report.py: wrote {a.md} and {a.json}: {n_in} of {len(rows)} rows within tolerance, "
+          f"{sum(t['holds'] for t in trs)} of {len(trs)} trends hold", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
