@@ -821,6 +821,22 @@ def calibration_text(cal, model):
                  f"(sum of weighted squared residuals), {cal.get('evaluations')} evaluations, "
                  f"{cal.get('failed_evaluations')} failed; the fitted model is `{cal.get('model_file') or 'results/calibrate_prototype.model.json'}`.")
     lines.append("")
+    res = cal.get("residuals") or []
+    if res:
+        cases = {c.get("name"): c.get("set", {}) for c in (cal.get("optimize") or {}).get("cases", [])}
+        lines.append("Its residuals (each target's output in its case: the model with the case's `set`):")
+        lines.append("")
+        lines.append(md_table(["case", "set", "output", "target", "value", "residual", "weight x residual^2", "status"],
+                              [[r.get("case"), "`" + json.dumps(cases.get(r.get("case"), {})) + "`", r.get("output"),
+                                g(r.get("target"), 6), g(r.get("value"), 6), g(r.get("residual"), 3),
+                                g(r.get("weighted_square"), 4), r.get("status")] for r in res]))
+        lines.append("")
+        worst = max(res, key=lambda r: r.get("weighted_square") or 0)
+        if finite(cal.get("objective")) and cal["objective"] > 0:
+            lines.append(f"The largest term is {worst.get('case')}.{worst.get('output')} "
+                         f"({g(worst.get('weighted_square'), 4)}, {100 * worst['weighted_square'] / cal['objective']:.0f} % "
+                         "of the objective): the fit trades it against the other targets.")
+            lines.append("")
     params = (cal.get("optimize") or {}).get("parameters", [])
     fitted = cal.get("fitted") or {}
     rows = []
@@ -838,7 +854,11 @@ def calibration_text(cal, model):
         same = finite(fv) and finite(committed) and abs(fv - committed) <= 1e-9 * max(1.0, abs(committed))
         rows.append([p.get("name"), f"`{ptr}`", g(fv, 8), g(committed, 8), "yes" if same else "**no**"])
     if rows:
-        lines.append("Fitted parameters against the committed `configs/prototype.json`:")
+        same_n = sum(1 for r in rows if r[-1] == "yes")
+        lines.append(f"**{same_n} of {len(rows)} fitted parameters are the committed prototype's.**")
+        lines.append("")
+        lines.append("Fitted parameters against `configs/prototype.json` (same: within 1e-9 relative; "
+                     "all the same means the calibration reproduces the committed prototype):")
         lines.append("")
         lines.append(md_table(["parameter", "pointer", "fitted", "committed", "same"], rows))
     return "\n".join(lines)
