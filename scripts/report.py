@@ -573,7 +573,7 @@ def write_md(path, ctx):
              "`tests/test_reproduction.cpp` re-simulates.")
     L.append("")
     vers = ctx["versions"]
-    L.append("**jumpsim**: " + "; ".join(f"version {v} commit `{c}` ({n} output files)" for (v, c), n in vers.items())
+    L.append("**jumpsim**: " + ("unknown (no manifests)" if not vers else "") + "; ".join(f"version {v} commit `{c}` ({n} output files)" for (v, c), n in vers.items())
              + (" - outputs from more than one build!" if len(vers) > 1 else "") + ".")
     L.append(f"**Model**: `{ctx['model_file']}` ({model.get('name', '')}): baseline EPJ stiffness "
              f"{g(epj.get('stiffness'))} N/m, joint O at x = {mm(epj.get('joint_x'))}, y = {mm(epj.get('joint_y'))}.")
