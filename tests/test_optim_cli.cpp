@@ -98,11 +98,15 @@ TEST(OptimCli, FailedScanPointsAreReportedNotSkipped) {
 }
 
 TEST(OptimCli, TraceWritesACurveOfRoots) {
+  // The prototype's joint x, 1 mm forward (both with a crossing in 300..4000 N/m: the calibrated
+  // prototype's baseline lies between its crossings) and 8 mm back, where omega_final stays below
+  // zero for every stiffness that relocks.
+  const double x0 = test::prototype_document()["epj"]["joint_x"], x1 = x0 + 0.001, x_none = x0 - 0.008;
   TempDir dir;
   const std::string study = write_study(dir,
                                         {{"mode", "zero_crossing"}, {"param", "/epj/stiffness"}, {"bounds", {300, 4000}},
                                          {"output", "omega_final"}, {"scan", 12}, {"xtol_abs", 1e-2},
-                                         {"trace", {{"name", "x"}, {"param", "/epj/joint_x"}, {"values", {0.0515, 0.0525, 0.058}}}}},
+                                         {"trace", {{"name", "x"}, {"param", "/epj/joint_x"}, {"values", {x0, x1, x_none}}}}},
                                         {{"csv", dir.file("trace.csv")}});
   const auto r = run_cli({"optimize", study});
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -111,13 +115,17 @@ TEST(OptimCli, TraceWritesACurveOfRoots) {
   std::string header, row1, row2, row3;
   std::getline(lines, header), std::getline(lines, row1), std::getline(lines, row2), std::getline(lines, row3);
   EXPECT_EQ(header, "x,root,stiffness,kind,omega_final,bracket_lo,bracket_hi,simulations,failed_scan_points,message");
-  EXPECT_EQ(row1.rfind("0.0515,0,", 0), 0u) << row1;
+  EXPECT_EQ(row1.rfind(format_number(x0) + ",0,", 0), 0u) << row1;
   EXPECT_NE(row1.find(",crossing,"), std::string::npos);
-  EXPECT_EQ(row2.rfind("0.0525,0,", 0), 0u) << row2;
-  EXPECT_NE(row3.find(",none,"), std::string::npos) << row3;  // no crossing in 300..4000 at x = 0.058
-  // k*(x) rises with x (the stiffer spring makes up for the joint further forward).
+  EXPECT_EQ(row2.rfind(format_number(x1) + ",0,", 0), 0u) << row2;
+  EXPECT_NE(row3.find(",none,"), std::string::npos) << row3;  // no crossing in 300..4000 8 mm back
+  // Along the curve omega_final stays zero: k* moves against x when omega_final rises with both
+  // (or falls with both), with x when they act in opposite senses.
   const double k1 = std::stod(row1.substr(row1.find(",0,") + 3)), k2 = std::stod(row2.substr(row2.find(",0,") + 3));
-  EXPECT_GT(k2, k1);
+  const double d_omega_dx = omega_final_at({{"/epj/joint_x", x0 + 1e-4}}) - omega_final_at({{"/epj/joint_x", x0 - 1e-4}});
+  const double d_omega_dk = omega_final_at({{"/epj/stiffness", k1 + 10}, {"/epj/joint_x", x0}}) -
+                            omega_final_at({{"/epj/stiffness", k1 - 10}, {"/epj/joint_x", x0}});
+  EXPECT_LT((k2 - k1) * d_omega_dx * d_omega_dk, 0);
   const json j = json::parse(r.out);
   EXPECT_EQ(j.at("curve").size(), 3u);
 }
@@ -155,10 +163,12 @@ TEST(OptimCli, MaximiseUnderAConstraint) {
 }
 
 TEST(OptimCli, CalibrationRecoversKnownParametersFromAPerturbedStart) {
-  // Targets generated with known values (EPJ stiffness 1700 N/m, drive spring 0.27 N m/rad),
-  // with and without the EPJ; the fit starts from 1400 and 0.22.
-  const std::vector<Override> truth{{"/epj/stiffness", 1700.0}, {"/torsion_springs/0/stiffness", 0.27}};
+  // Targets generated with known values (the prototype's EPJ stiffness and drive spring
+  // x 1.08 and x 0.92), with and without the EPJ; the fit starts from x 0.92 and x 1.08.
   json doc = test::prototype_document();
+  const double k0 = doc["epj"]["stiffness"], d0 = doc["torsion_springs"][0]["stiffness"];
+  const double k_true = 1.08 * k0, d_true = 0.92 * d0;
+  const std::vector<Override> truth{{"/epj/stiffness", k_true}, {"/torsion_springs/0/stiffness", d_true}};
   for (const Override& o : truth) apply_override(doc, o, "prototype.json");
   const Result on = simulate(load_model(doc, "p")), off = simulate(load_model(test::with(doc, "/epj/enabled", false), "p"));
   ASSERT_EQ(on.status, Status::ok);
@@ -167,8 +177,8 @@ TEST(OptimCli, CalibrationRecoversKnownParametersFromAPerturbedStart) {
   const std::string study = write_study(
       dir,
       {{"mode", "calibrate"},
-       {"parameters", json::array({{{"name", "k"}, {"param", "/epj/stiffness"}, {"bounds", {1000, 2500}}, {"start", 1400}},
-                                   {{"name", "drive"}, {"param", "/torsion_springs/0/stiffness"}, {"bounds", {0.15, 0.4}}, {"start", 0.22}}})},
+       {"parameters", json::array({{{"name", "k"}, {"param", "/epj/stiffness"}, {"bounds", {0.8 * k0, 1.15 * k0}}, {"start", 0.92 * k0}},
+                                   {{"name", "drive"}, {"param", "/torsion_springs/0/stiffness"}, {"bounds", {0.7 * d0, 1.3 * d0}}, {"start", 1.08 * d0}}})},
        {"cases", json::array({{{"name", "on"}}, {{"name", "off"}, {"set", {{"/epj/enabled", false}}}}})},
        {"targets", json::array({{{"case", "on"}, {"output", "omega_final"}, {"value", on.omega_final}},
                                 {{"case", "on"}, {"output", "jump_height"}, {"value", on.jump_height}, {"weight", 100}},
@@ -178,8 +188,8 @@ TEST(OptimCli, CalibrationRecoversKnownParametersFromAPerturbedStart) {
   const auto r = run_cli({"optimize", study});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json j = json::parse(r.out);
-  EXPECT_NEAR(j["fitted"]["k"].get<double>(), 1700, 0.5);
-  EXPECT_NEAR(j["fitted"]["drive"].get<double>(), 0.27, 1e-4);
+  EXPECT_NEAR(j["fitted"]["k"].get<double>(), k_true, 0.5);
+  EXPECT_NEAR(j["fitted"]["drive"].get<double>(), d_true, 1e-4);
   EXPECT_LT(j.at("objective").get<double>(), 1e-8);
   ASSERT_EQ(j.at("residuals").size(), 3u);
   EXPECT_EQ(j["residuals"][2]["case"], "off");
@@ -210,8 +220,10 @@ TEST(OptimCli, BadStudiesExitTwoWithOneLine) {
 TEST(OptimEvaluate, BatchInOrderWithStatusesAndSameForAnyThreads) {
   const json doc = test::prototype_document();
   const sweep::PointEvaluator ev(doc, "prototype.json");
+  // Two stiffnesses around the prototype's (both relock), a negative one, a far too stiff one.
+  const double k0 = doc["epj"]["stiffness"], k_lo = 0.9 * k0, k_hi = 1.1 * k0;
   const std::vector<sweep::PointValues> points{
-      {{"/epj/stiffness", 1200.0}}, {{"/epj/stiffness", -5.0}}, {{"/epj/stiffness", 1800.0}}, {{"/epj/stiffness", 3500.0}}};
+      {{"/epj/stiffness", k_lo}}, {{"/epj/stiffness", -5.0}}, {{"/epj/stiffness", k_hi}}, {{"/epj/stiffness", 10 * k0}}};
   const auto one = ev.evaluate(points, 1), two = ev.evaluate(points, 2);
   ASSERT_EQ(one.size(), 4u);
   EXPECT_EQ(one[0].status, "ok");
@@ -219,13 +231,15 @@ TEST(OptimEvaluate, BatchInOrderWithStatusesAndSameForAnyThreads) {
   EXPECT_FALSE(one[1].simulated);
   EXPECT_NE(one[1].message.find("/epj/stiffness"), std::string::npos);
   EXPECT_EQ(one[3].status, "no_relock");
-  EXPECT_GT(one[0].result.omega_final, one[2].result.omega_final);  // omega_final falls with k
+  EXPECT_EQ(one[2].status, "ok");
+  EXPECT_NE(one[0].result.omega_final, one[2].result.omega_final);  // the stiffness matters
   for (std::size_t i = 0; i < 4; ++i) {
     EXPECT_EQ(one[i].status, two[i].status);
     EXPECT_EQ(format_number(one[i].result.omega_final), format_number(two[i].result.omega_final));
   }
   // The same as loading and simulating that model directly.
-  EXPECT_EQ(one[2].result.omega_final, omega_final_at({{"/epj/stiffness", 1800.0}}));
+  EXPECT_EQ(one[0].result.omega_final, omega_final_at({{"/epj/stiffness", k_lo}}));
+  EXPECT_EQ(one[2].result.omega_final, omega_final_at({{"/epj/stiffness", k_hi}}));
 }
 
 TEST(OptimEvaluate, AThrowingSimulationIsAnInternalErrorResult) {

@@ -84,7 +84,7 @@ TEST(OptimStudy, SearchDefaultsAndStart) {
   ASSERT_EQ(s.minimize.constraints.size(), 2u);    // abs_max: two one-sided constraints
   EXPECT_EQ(s.minimize.constraints[0].text, "omega_final <= 0.05");
   EXPECT_EQ(s.minimize.constraints[1].text, "omega_final >= -0.05");
-  EXPECT_EQ(s.search.parameters[0].start, 1566);  // the model's value
+  EXPECT_EQ(s.search.parameters[0].start, test::prototype_document()["epj"]["stiffness"].get<double>());  // the model's value (inside the bounds)
   EXPECT_EQ(s.search.starts, 1u);
   EXPECT_EQ(s.search.stop.maxeval, 200);
 }
