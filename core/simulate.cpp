@@ -245,8 +245,17 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
   check(CVodeReInit(I.mem, t, I.y), "CVodeReInit");
   I.hybrid = &h_;
   const double t_max = m_.solver.t_max;
+  // Adams leaves the constraints to drift between events; a long integrated flight (the EPJ
+  // still open, no relock before landing) would drift past the 1e-9 m the results promise.
+  // So such a phase stops every kDriftCheck seconds and, once the drift passes kDriftLimit, is
+  // projected back onto the manifold and restarted. Stance phases end within tens of ms at
+  // a few 1e-10 m; BDF projects after every step.
+  constexpr double kDriftCheck = 2e-3, kDriftLimit = 3e-10;  // s, m
+  const bool watch_drift = m_.solver.method == IntegrationMethod::adams && h_.airborne;
+  double next_drift_check = t + kDriftCheck;
   for (;;) {
-    const double tout = opt_.trajectory ? std::min(next_sample_, t_max) : t_max;
+    double tout = opt_.trajectory ? std::min(next_sample_, t_max) : t_max;
+    if (watch_drift) tout = std::min(tout, next_drift_check);
     double t_reached = t;
     const int flag = CVode(I.mem, tout, I.y, &t_reached, CV_NORMAL);
     long steps = 0, nfe = 0, nfe_ls = 0;
@@ -298,6 +307,22 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
     if (opt_.trajectory && t >= next_sample_) {
       sample(t, q, v, false);
       next_sample_ += m_.outputs.trajectory_step;
+    }
+    if (watch_drift && t >= next_drift_check && t < t_max) {
+      next_drift_check = t + kDriftCheck;
+      const double drift = project_positions(ws_, q, 0.0, 0);
+      if (drift > kDriftLimit) {
+        r_.max_constraint_residual = std::max(r_.max_constraint_residual, drift);
+        project_positions(ws_, q, I.proj_tol);
+        project_velocities(ws_, q, v);
+        CVodeGetNumRhsEvals(I.mem, &nfe);
+        r_.steps += steps;
+        r_.rhs_evaluations += nfe + nfe_ls;
+        Eigen::Map<Eigen::VectorXd>(y, ws_.n) = q;
+        Eigen::Map<Eigen::VectorXd>(y + ws_.n, ws_.n) = v;
+        check(CVodeReInit(I.mem, t, I.y), "CVodeReInit");
+      }
+      continue;
     }
     if (t >= t_max) {
       CVodeGetNumRhsEvals(I.mem, &nfe);

@@ -822,6 +822,19 @@ INSTANTIATE_TEST_SUITE_P(Variants, Prototype,
                          [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
 
 
+// A spring stiff enough that the EPJ stays open until landing (no_relock): the whole flight is
+// integrated (~0.6 s, thousands of steps), long enough for Adams to drift off the constraints
+// without the drift control of integrate_phase (1.2e-7 m before it).
+TEST(Simulate, NoRelockFlightStaysOnTheConstraints) {
+  json doc = test::prototype_document();
+  doc["epj"]["stiffness"] = 2.0 * doc["epj"]["stiffness"].get<double>();
+  const Result r = simulate(model_from(doc));
+  ASSERT_EQ(r.status, Status::no_relock) << r.message;
+  ASSERT_GT(r.t_land - r.t_takeoff, 0.3);
+  EXPECT_LT(r.max_constraint_residual, 1e-9);
+  EXPECT_LT(r.energy_drift, 1e-7 * r.energy_stored);
+}
+
 // ---------------------------------------------------------------------------------------------
 // epj.module_origin: O is only the axis. Moving it moves no mass, so the rigid robot (EPJ
 // off) jumps the same whatever the joint position; without module_origin the whole module
