@@ -839,7 +839,7 @@ def calibration_text(cal, model):
             lines.append("")
     params = (cal.get("optimize") or {}).get("parameters", [])
     fitted = cal.get("fitted") or {}
-    rows = []
+    rows, diffs = [], []
     for p in params:
         ptr = p.get("param")
         committed = None
@@ -851,11 +851,22 @@ def calibration_text(cal, model):
         except (KeyError, IndexError, ValueError, TypeError):
             pass
         fv = fitted.get(p.get("name"))
-        same = finite(fv) and finite(committed) and abs(fv - committed) <= 1e-9 * max(1.0, abs(committed))
+        same = finite(fv) and finite(committed) and abs(fv - committed) <= 1e-9 * max(1e-12, abs(committed))
+        if finite(fv) and finite(committed) and not same:
+            b = p.get("bounds") or [0, 0]
+            width = abs(b[1] - b[0]) if len(b) == 2 and b[1] != b[0] else max(abs(committed), 1e-300)
+            diffs.append((p.get("name"), abs(fv - committed) / width))
         rows.append([p.get("name"), f"`{ptr}`", g(fv, 8), g(committed, 8), "yes" if same else "**no**"])
     if rows:
         same_n = sum(1 for r in rows if r[-1] == "yes")
         lines.append(f"**{same_n} of {len(rows)} fitted parameters are the committed prototype's.**")
+        if same_n < len(rows) and diffs:
+            name, rel = max(diffs, key=lambda d: d[1])
+            lines.append("")
+            lines.append(f"So this re-run of the calibration does **not** give `configs/prototype.json` back: "
+                         f"{len(rows) - same_n} parameters differ, the most {name} (by {100 * rel:.2g} % of its bounds' width), at objective "
+                         f"{g(cal.get('objective'), 6)}; the table and the trends above are those of the committed "
+                         "prototype, not of this fit.")
         lines.append("")
         lines.append("Fitted parameters against `configs/prototype.json` (same: within 1e-9 relative; "
                      "all the same means the calibration reproduces the committed prototype):")
