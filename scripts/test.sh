@@ -6,10 +6,11 @@ cd "$(dirname "$0")/.."
 bash scripts/deps.sh
 jobs=$(nproc)
 
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
+# Options explicit: a build folder configured earlier with the tests off must not run stale ones.
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DJUMPSIM_BUILD_TESTS=ON -DJUMPSIM_BUILD_BENCH=ON
 cmake --build build -j "$jobs"
 (cd build && ctest --output-on-failure -j "$jobs")
 
-cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DJUMPSIM_SANITIZE=ON -DJUMPSIM_BUILD_BENCH=OFF
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DJUMPSIM_SANITIZE=ON -DJUMPSIM_BUILD_TESTS=ON -DJUMPSIM_BUILD_BENCH=OFF
 cmake --build build-asan -j "$jobs"
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j "$jobs")

@@ -31,6 +31,22 @@ std::string write_temp(const std::string& text, const std::string& suffix) {
   return buf.data();
 }
 
+nlohmann::json without_module_origin(nlohmann::json doc) {
+  nlohmann::json& epj = doc["epj"];
+  if (!epj.contains("module_origin")) return doc;
+  const double dx = epj["module_origin"][0].get<double>() - epj["joint_x"].get<double>();
+  const double dy = epj["module_origin"][1].get<double>() - epj["joint_y"].get<double>();
+  for (nlohmann::json& body : doc["bodies"]) {
+    if (body["name"] != epj["module"]) continue;
+    const auto shift = [&](nlohmann::json& p) { p[0] = p[0].get<double>() + dx, p[1] = p[1].get<double>() + dy; };
+    shift(body["com"]);
+    for (auto& [name, p] : body["points"].items()) shift(p);
+    for (nlohmann::json& p : body["outline"]) shift(p);
+  }
+  epj.erase("module_origin");
+  return doc;
+}
+
 nlohmann::json with(nlohmann::json doc, const std::string& pointer, const nlohmann::json& value) {
   doc[nlohmann::json::json_pointer(pointer)] = value;
   return doc;

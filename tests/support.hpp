@@ -23,6 +23,9 @@ std::string write_temp(const std::string& text, const std::string& suffix = ".js
 // (it must exist).
 nlohmann::json with(nlohmann::json doc, const std::string& pointer, const nlohmann::json& value);
 nlohmann::json without(nlohmann::json doc, const std::string& pointer);
+// The same model with its EPJ module's frame origin at O (no epj.module_origin): the module's
+// com, points and outline re-expressed from O, so the robot itself does not change.
+nlohmann::json without_module_origin(nlohmann::json doc);
 
 // The prototype as text, with the value at `pointer` replaced by a raw literal (JSON that
 // nlohmann cannot produce, like 1e999 or NaN).

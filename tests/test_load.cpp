@@ -313,20 +313,7 @@ TEST(Load, EpjModuleOriginIsAPointOfTheBodyFrame) {
   EXPECT_TRUE(m.epj.module_joint_point().isApprox(m.epj.joint_point() - Vec2(0.04, 0.003)));
   // Without the key (the calibrated prototype has one) the module's frame origin is O: the same
   // module with its points re-expressed from that origin.
-  json without = doc;
-  json& epj = without["epj"];
-  if (epj.contains("module_origin")) {
-    const double dx = epj["module_origin"][0].get<double>() - epj["joint_x"].get<double>();
-    const double dy = epj["module_origin"][1].get<double>() - epj["joint_y"].get<double>();
-    for (json& body : without["bodies"]) {
-      if (body["name"] != epj["module"]) continue;
-      const auto shift = [&](json& p) { p[0] = p[0].get<double>() + dx, p[1] = p[1].get<double>() + dy; };
-      shift(body["com"]);
-      for (auto& [name, p] : body["points"].items()) shift(p);
-      for (json& p : body["outline"]) shift(p);
-    }
-    epj.erase("module_origin");
-  }
+  const json without = test::without_module_origin(doc);
   EXPECT_FALSE(model_from(without, kFile).epj.has_module_origin);
 }
 

@@ -846,24 +846,7 @@ Result run(json doc) { return simulate(model_from(doc)); }
 
 // The prototype as the default element: the module's frame origin at O (the calibrated
 // prototype has a module_origin; these tests add their own).
-json without_module_origin() {
-  json doc = test::prototype_document();
-  json& epj = doc["epj"];
-  if (epj.contains("module_origin")) {
-    // The same module with its frame origin moved from module_origin to O.
-    const double dx = epj["module_origin"][0].get<double>() - epj["joint_x"].get<double>();
-    const double dy = epj["module_origin"][1].get<double>() - epj["joint_y"].get<double>();
-    for (json& body : doc["bodies"]) {
-      if (body["name"] != epj["module"]) continue;
-      const auto shift = [&](json& p) { p[0] = p[0].get<double>() + dx, p[1] = p[1].get<double>() + dy; };
-      shift(body["com"]);
-      for (auto& [name, p] : body["points"].items()) shift(p);
-      for (json& p : body["outline"]) shift(p);
-    }
-    epj.erase("module_origin");
-  }
-  return doc;
-}
+json without_module_origin() { return test::without_module_origin(test::prototype_document()); }
 
 json at_joint(json doc, double joint_x, double joint_y) {
   doc["epj"]["joint_x"] = joint_x;
