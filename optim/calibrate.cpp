@@ -10,12 +10,15 @@ using nlohmann::json;
 
 namespace {
 
-// The points of one evaluation: every case with the fitted values set.
+// The points of one evaluation: every case with the fitted values set, then the case's own
+// values, which win: a case may hold a fitted parameter at a value of its own (the paper's
+// zero crossing at k = 1566 N/m while the baseline stiffness is fitted).
 std::vector<sweep::PointValues> case_points(const OptimizeStudy& study, const std::vector<double>& x) {
   std::vector<sweep::PointValues> points;
   for (const Case& c : study.calibrate.cases) {
-    sweep::PointValues v = c.set;
+    sweep::PointValues v;
     for (std::size_t i = 0; i < x.size(); ++i) v.push_back({study.search.parameters[i].param, x[i]});
+    v.insert(v.end(), c.set.begin(), c.set.end());
     points.push_back(std::move(v));
   }
   return points;

@@ -331,11 +331,7 @@ class StudyBuilder {
         json document = s_.model_document;
         k.set = read_assignments(*set, cr.at("set"), document);
         std::vector<std::string> pointers;
-        for (const Override& o : k.set) {
-          for (const Parameter& p : s_.search.parameters)
-            if (p.param == o.pointer) throw InputError(file_, join(cr.at("set"), o.pointer), o.pointer + " is fitted; a case cannot fix it");
-          pointers.push_back(o.pointer);
-        }
+        for (const Override& o : k.set) pointers.push_back(o.pointer);
         check_loads(document, pointers, cr.at("set"));
       }
       cr.finish();

@@ -171,18 +171,26 @@ TEST(OptimCli, CalibrationRecoversKnownParametersFromAPerturbedStart) {
   const std::vector<Override> truth{{"/epj/stiffness", k_true}, {"/torsion_springs/0/stiffness", d_true}};
   for (const Override& o : truth) apply_override(doc, o, "prototype.json");
   const Result on = simulate(load_model(doc, "p")), off = simulate(load_model(test::with(doc, "/epj/enabled", false), "p"));
+  // A third case holds the fitted stiffness at a value of its own (as the paper's zero
+  // crossing at 1566 N/m does while the baseline stiffness is fitted): its set must win.
+  const double k_held = 0.9 * k0;
+  const Result held = simulate(load_model(test::with(doc, "/epj/stiffness", k_held), "p"));
   ASSERT_EQ(on.status, Status::ok);
   ASSERT_EQ(off.status, Status::ok);
+  ASSERT_EQ(held.status, Status::ok);
   TempDir dir;
   const std::string study = write_study(
       dir,
       {{"mode", "calibrate"},
        {"parameters", json::array({{{"name", "k"}, {"param", "/epj/stiffness"}, {"bounds", {0.8 * k0, 1.15 * k0}}, {"start", 0.92 * k0}},
                                    {{"name", "drive"}, {"param", "/torsion_springs/0/stiffness"}, {"bounds", {0.7 * d0, 1.3 * d0}}, {"start", 1.08 * d0}}})},
-       {"cases", json::array({{{"name", "on"}}, {{"name", "off"}, {"set", {{"/epj/enabled", false}}}}})},
+       {"cases", json::array({{{"name", "on"}},
+                              {{"name", "off"}, {"set", {{"/epj/enabled", false}}}},
+                              {{"name", "held"}, {"set", {{"/epj/stiffness", k_held}}}}})},
        {"targets", json::array({{{"case", "on"}, {"output", "omega_final"}, {"value", on.omega_final}},
                                 {{"case", "on"}, {"output", "jump_height"}, {"value", on.jump_height}, {"weight", 100}},
-                                {{"case", "off"}, {"output", "jump_distance"}, {"value", off.jump_distance}, {"weight", 100}}})},
+                                {{"case", "off"}, {"output", "jump_distance"}, {"value", off.jump_distance}, {"weight", 100}},
+                                {{"case", "held"}, {"output", "omega_final"}, {"value", held.omega_final}}})},
        {"stop", {{"maxeval", 150}, {"xtol_rel", 1e-9}}}},
       {{"csv", dir.file("history.csv")}, {"model", dir.file("fitted.json")}});
   const auto r = run_cli({"optimize", study});
@@ -191,9 +199,12 @@ TEST(OptimCli, CalibrationRecoversKnownParametersFromAPerturbedStart) {
   EXPECT_NEAR(j["fitted"]["k"].get<double>(), k_true, 0.5);
   EXPECT_NEAR(j["fitted"]["drive"].get<double>(), d_true, 1e-4);
   EXPECT_LT(j.at("objective").get<double>(), 1e-8);
-  ASSERT_EQ(j.at("residuals").size(), 3u);
+  ASSERT_EQ(j.at("residuals").size(), 4u);
   EXPECT_EQ(j["residuals"][2]["case"], "off");
   EXPECT_LT(std::abs(j["residuals"][0]["residual"].get<double>()), 1e-4);
+  EXPECT_EQ(j["residuals"][3]["case"], "held");
+  EXPECT_LT(std::abs(j["residuals"][3]["residual"].get<double>()), 1e-4);
+  EXPECT_EQ(j["cases"][2]["set"]["/epj/stiffness"].get<double>(), k_held);
   // The fitted model is a model file that jumpsim run accepts, with the fitted values.
   const auto run = run_cli({"run", dir.file("fitted.json"), "--json"});
   ASSERT_EQ(run.exit_code, 0) << run.err;

@@ -97,6 +97,9 @@ TEST(OptimStudy, CalibrateCasesAndTargets) {
   EXPECT_EQ(s.search.algorithm, NLOPT_LN_BOBYQA);
   EXPECT_EQ(s.search.parameters[0].name, "stiffness");
   EXPECT_NE(s.fitted_model.find("fitted.json"), std::string::npos);
+  // A case may hold a fitted parameter at a value of its own.
+  const OptimizeStudy held = load_optimize_study(f.write(with_block(calibrate_block(), "/cases/1/set", {{"/epj/stiffness", 900.0}})));
+  EXPECT_EQ(held.calibrate.cases[1].set.at(0).pointer, "/epj/stiffness");
 }
 
 TEST(OptimStudy, BadBlocksNameTheirPointer) {
@@ -144,7 +147,7 @@ TEST(OptimStudy, BadBlocksNameTheirPointer) {
   expect_error(with_block(c, "/targets/0/case", "of"), "/optimize/targets/0/case", "no case is named 'of'");
   expect_error(without_key(c, "/targets/0/case"), "/optimize/targets/0", "say which one");
   expect_error(with_block(c, "/targets/0/weight", 0), "/optimize/targets/0/weight", "must be > 0");
-  expect_error(with_block(c, "/cases/1/set", {{"/epj/stiffness", 1}}), "/optimize/cases/1/set/~1epj~1stiffness", "is fitted");
+  expect_error(with_block(c, "/cases/1/set", {{"/epj/stiffness", -1.0}}), "/optimize/cases/1/set/~1epj~1stiffness", "must be positive");
   expect_error(with_block(c, "/cases/1/set", {{"/epj/enabled", 1}}), "/optimize/cases/1/set/~1epj~1enabled", "expected a boolean");
   expect_error(with_block(c, "/cases/1/set", {{"/epj/damping", -1.0}}), "/optimize/cases/1/set/~1epj~1damping", "does not accept");
   expect_error(with_block(c, "/cases/1/name", "on"), "/optimize/cases/1/name", "two cases are named 'on'");
