@@ -18,7 +18,15 @@ std::vector<double> start_point(const SearchSpec& search, std::uint64_t start) {
     return x;
   }
   std::mt19937_64 rng(sweep::point_seed(search.seed, start));
-  for (const Parameter& p : search.parameters) x.push_back(p.lo + (p.hi - p.lo) * sweep::unit_open(rng()));
+  for (const Parameter& p : search.parameters) {
+    double lo = p.lo, hi = p.hi;
+    if (search.start_spread > 0) {
+      const double half = 0.5 * search.start_spread * (p.hi - p.lo);
+      lo = std::max(p.lo, p.start - half);
+      hi = std::min(p.hi, p.start + half);
+    }
+    x.push_back(lo + (hi - lo) * sweep::unit_open(rng()));
+  }
   return x;
 }
 

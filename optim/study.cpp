@@ -243,6 +243,10 @@ class StudyBuilder {
     else if (r.has("local_algorithm")) r.fail("local_algorithm", algorithm_name(s.algorithm) + " does not use a local algorithm (AUGLAG and G_MLSL do)");
     s.starts = r.whole("starts", 1, 1, 100000);
     s.seed = r.whole("seed", 0, 0, ~std::uint64_t{0});
+    if (r.has("start_spread")) {
+      s.start_spread = r.number("start_spread");
+      if (!(s.start_spread > 0 && s.start_spread <= 1)) r.fail("start_spread", "must be in (0, 1], got " + json(s.start_spread).dump());
+    }
     read_stop(r);
     s.constraint_tol = r.number("constraint_tol", 1e-8);
     if (s.constraint_tol < 0) r.fail("constraint_tol", "must not be negative");

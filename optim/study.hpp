@@ -83,6 +83,10 @@ struct SearchSpec {
   nlopt_algorithm algorithm = NLOPT_LN_BOBYQA;
   std::optional<nlopt_algorithm> local_algorithm;
   std::uint64_t starts = 1, seed = 0;
+  // Starts 1.. draw each parameter uniformly in its bounds (0), or, with a spread s in (0, 1],
+  // in a box of s x the bounds' width centred on start 0's point (clipped to the bounds): a
+  // local multi-start around a start that is known to work.
+  double start_spread = 0;
   StopCriteria stop;
   double constraint_tol = 1e-8;
   FailurePolicy failures;

@@ -132,6 +132,26 @@ TEST(OptimMinimize, StartPointsAreSeededAndInsideTheBounds) {
   EXPECT_NE(start_point(s, 3), a);
 }
 
+TEST(OptimMinimize, StartSpreadDrawsAroundStartZeroInsideTheBounds) {
+  SearchSpec s = box({{0, 1}, {10, 20}}, "LN_BOBYQA");
+  s.parameters[0].start = 0.05;  // near the lower bound: the box is clipped there
+  s.start_spread = 0.2;
+  const std::vector<double> x0 = start_point(s, 0);
+  ASSERT_EQ(x0, (std::vector<double>{0.05, 15}));
+  double lowest = 1, highest = 0;
+  for (std::uint64_t start = 1; start <= 200; ++start) {
+    const std::vector<double> x = start_point(s, start);
+    EXPECT_GT(x[0], 0);
+    EXPECT_LT(x[0], 0.15);  // start +- 0.1 x width, clipped at 0
+    EXPECT_GT(x[1], 14);
+    EXPECT_LT(x[1], 16);
+    lowest = std::min(lowest, x[0]), highest = std::max(highest, x[0]);
+  }
+  EXPECT_LT(lowest, 0.01);   // the whole clipped box is used
+  EXPECT_GT(highest, 0.14);
+  EXPECT_EQ(start_point(s, 7), start_point(s, 7));
+}
+
 TEST(OptimMinimize, FailedPointsArePenalisedAndAvoided) {
   // The simulation "fails" for x > 0.7 and the objective falls towards it, so the search
   // steps into the failed region and must come back to its edge.
