@@ -6,6 +6,7 @@
 #include "flight.hpp"
 #include "forces.hpp"
 #include "kinematics.hpp"
+#include "vector_ops.hpp"
 
 #include <cvode/cvode.h>
 #include <cvode/cvode_proj.h>
@@ -100,6 +101,8 @@ void create_integrator(Workspace& ws, const Model& m) {
   I.y = N_VNew_Serial(I.n, I.ctx);
   I.atol = N_VNew_Serial(I.n, I.ctx);
   if (!I.y || !I.atol) throw std::runtime_error("N_VNew_Serial failed");
+  use_fast_vector_ops(I.y);  // before CVodeInit and the nonlinear solver clone it
+  use_fast_vector_ops(I.atol);
   N_VConst(0.0, I.y);
   const bool bdf = m.solver.method == IntegrationMethod::bdf;
   I.bdf = bdf;

@@ -1,0 +1,154 @@
+#include "vector_ops.hpp"
+
+#include <nvector/nvector_serial.h>
+
+#include <cmath>
+
+namespace jumpsim {
+
+namespace {
+
+double* data(N_Vector v) { return NV_DATA_S(v); }
+long length(N_Vector v) { return static_cast<long>(NV_LENGTH_S(v)); }
+
+// SUNDIALS' special cases a = b and a = -b factor the coefficient out, which rounds
+// differently from a x + b y; every other case (a or b = +-1, x or y aliasing z) is
+// a x + b y exactly.
+void linear_sum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z) {
+  const double *xd = data(x), *yd = data(y);
+  double* zd = data(z);
+  const long n = length(x);
+  if (a == b)
+    for (long i = 0; i < n; ++i) zd[i] = a * (xd[i] + yd[i]);
+  else if (a == -b)
+    for (long i = 0; i < n; ++i) zd[i] = a * (xd[i] - yd[i]);
+  else
+    for (long i = 0; i < n; ++i) zd[i] = a * xd[i] + b * yd[i];
+}
+
+void scale(realtype c, N_Vector x, N_Vector z) {
+  const double* xd = data(x);
+  double* zd = data(z);
+  for (long i = 0, n = length(x); i < n; ++i) zd[i] = c * xd[i];
+}
+
+void constant(realtype c, N_Vector z) {
+  double* zd = data(z);
+  for (long i = 0, n = length(z); i < n; ++i) zd[i] = c;
+}
+
+void absolute(N_Vector x, N_Vector z) {
+  const double* xd = data(x);
+  double* zd = data(z);
+  for (long i = 0, n = length(x); i < n; ++i) zd[i] = std::abs(xd[i]);
+}
+
+void inverse(N_Vector x, N_Vector z) {
+  const double* xd = data(x);
+  double* zd = data(z);
+  for (long i = 0, n = length(x); i < n; ++i) zd[i] = 1.0 / xd[i];
+}
+
+void add_constant(N_Vector x, realtype b, N_Vector z) {
+  const double* xd = data(x);
+  double* zd = data(z);
+  for (long i = 0, n = length(x); i < n; ++i) zd[i] = xd[i] + b;
+}
+
+void product(N_Vector x, N_Vector y, N_Vector z) {
+  const double *xd = data(x), *yd = data(y);
+  double* zd = data(z);
+  for (long i = 0, n = length(x); i < n; ++i) zd[i] = xd[i] * yd[i];
+}
+
+void divide(N_Vector x, N_Vector y, N_Vector z) {
+  const double *xd = data(x), *yd = data(y);
+  double* zd = data(z);
+  for (long i = 0, n = length(x); i < n; ++i) zd[i] = xd[i] / yd[i];
+}
+
+realtype weighted_square_sum(N_Vector x, N_Vector w) {
+  const double *xd = data(x), *wd = data(w);
+  double sum = 0;
+  for (long i = 0, n = length(x); i < n; ++i) {
+    const double p = xd[i] * wd[i];
+    sum += p * p;
+  }
+  return sum;
+}
+
+realtype wrms_norm(N_Vector x, N_Vector w) {
+  return std::sqrt(weighted_square_sum(x, w) / static_cast<double>(length(x)));
+}
+
+realtype max_norm(N_Vector x) {
+  const double* xd = data(x);
+  double max = 0;
+  for (long i = 0, n = length(x); i < n; ++i)
+    if (std::abs(xd[i]) > max) max = std::abs(xd[i]);
+  return max;
+}
+
+realtype minimum(N_Vector x) {
+  const double* xd = data(x);
+  double min = xd[0];
+  for (long i = 1, n = length(x); i < n; ++i)
+    if (xd[i] < min) min = xd[i];
+  return min;
+}
+
+// z = c0 X0 + sum c_i X_i, accumulated vector by vector (SUNDIALS' fallback: a scale, then
+// one linear sum per further vector).
+int linear_combination(int nvec, realtype* c, N_Vector* X, N_Vector z) {
+  double* zd = data(z);
+  const long n = length(z);
+  const double* x0 = data(X[0]);
+  for (long j = 0; j < n; ++j) zd[j] = c[0] * x0[j];
+  for (int i = 1; i < nvec; ++i) {
+    const double* xd = data(X[i]);
+    for (long j = 0; j < n; ++j) zd[j] = c[i] * xd[j] + zd[j];
+  }
+  return 0;
+}
+
+// Z_i = a_i x + Y_i.
+int scale_add_multi(int nvec, realtype* a, N_Vector x, N_Vector* Y, N_Vector* Z) {
+  const double* xd = data(x);
+  const long n = length(x);
+  for (int i = 0; i < nvec; ++i) {
+    const double* yd = data(Y[i]);
+    double* zd = data(Z[i]);
+    for (long j = 0; j < n; ++j) zd[j] = a[i] * xd[j] + yd[j];
+  }
+  return 0;
+}
+
+int scale_vector_array(int nvec, realtype* c, N_Vector* X, N_Vector* Z) {
+  for (int i = 0; i < nvec; ++i) scale(c[i], X[i], Z[i]);
+  return 0;
+}
+
+}  // namespace
+
+void use_fast_vector_ops(N_Vector v) {
+  N_Vector_Ops ops = v->ops;
+  ops->nvlinearsum = linear_sum;
+  ops->nvscale = scale;
+  ops->nvconst = constant;
+  ops->nvabs = absolute;
+  ops->nvinv = inverse;
+  ops->nvaddconst = add_constant;
+  ops->nvprod = product;
+  ops->nvdiv = divide;
+  ops->nvwrmsnorm = wrms_norm;
+  ops->nvwsqrsumlocal = weighted_square_sum;
+  ops->nvmaxnorm = max_norm;
+  ops->nvmaxnormlocal = max_norm;
+  ops->nvmin = minimum;
+  ops->nvminlocal = minimum;
+  ops->nvlinearcombination = linear_combination;
+  ops->nvscaleaddmulti = scale_add_multi;
+  ops->nvscalevectorarray = scale_vector_array;
+}
+
+}  // namespace jumpsim

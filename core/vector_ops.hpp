@@ -1,0 +1,16 @@
+// CVODE's vector arithmetic on our short state (2n + 1 = 25 entries for the prototype),
+// compiled with the project's optimisation. Debian 12's SUNDIALS is built without it: its
+// serial N_Vector loops take ~20 instructions an entry, and they were a third of a jump.
+#pragma once
+
+#include <sundials/sundials_nvector.h>
+
+namespace jumpsim {
+
+// Replaces the element-wise operations of serial vector v (and of every vector CVODE
+// clones from it afterwards) by implementations giving bit-identical results: each entry
+// is computed by the same floating-point expression as in SUNDIALS' serial vector and its
+// generic fallbacks, reductions sum in the same order.
+void use_fast_vector_ops(N_Vector v);
+
+}  // namespace jumpsim
