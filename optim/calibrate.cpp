@@ -52,8 +52,9 @@ json run_calibrate(const OptimizeStudy& study, const RunSettings& settings) {
     for (const Target& t : c.targets) {
       const sweep::PointResult& r = results[t.case_index];
       const double y = r.simulated ? t.output->get(r.result) : NAN;
+      const double res = target_residual(t, y);
       e.outputs.push_back(y);
-      e.objective += t.weight * (y - t.value) * (y - t.value);
+      e.objective += t.weight * res * res;
     }
     return e;
   };
@@ -91,9 +92,10 @@ json run_calibrate(const OptimizeStudy& study, const RunSettings& settings) {
   for (const Target& t : c.targets) {
     const sweep::PointResult& r = results[t.case_index];
     const double y = r.simulated ? t.output->get(r.result) : NAN;
-    const double res = y - t.value;
+    const double res = target_residual(t, y);
     objective += t.weight * res * res;
     residuals.push_back({{"case", c.cases[t.case_index].name}, {"output", t.output->name}, {"target", t.value},
+                         {"side", t.side == TargetSide::equal ? "value" : t.side == TargetSide::at_least ? "min" : "max"},
                          {"value", std::isfinite(y) ? json(y) : json(nullptr)}, {"residual", std::isfinite(res) ? json(res) : json(nullptr)},
                          {"weight", t.weight}, {"weighted_square", std::isfinite(res) ? json(t.weight * res * res) : json(nullptr)},
                          {"status", r.status}});

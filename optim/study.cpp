@@ -3,6 +3,7 @@
 #include "sweep/engine.hpp"
 #include "sweep/study_reader.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <set>
@@ -19,6 +20,16 @@ const char* goal_name(Goal g) {
     case Goal::calibrate: return "calibrate";
   }
   return "?";
+}
+
+double target_residual(const Target& t, double output) {
+  const double r = output - t.value;
+  switch (t.side) {
+    case TargetSide::equal: return r;
+    case TargetSide::at_least: return std::min(r, 0.0);
+    case TargetSide::at_most: return std::max(r, 0.0);
+  }
+  return r;
 }
 
 namespace {
@@ -360,7 +371,11 @@ class StudyBuilder {
         if (c.cases.size() > 1) tr.fail("", "with several cases, say which one: \"case\"");
       }
       t.output = read_output_name(tr, "output");
-      t.value = tr.number("value");
+      const int given = tr.has("value") + tr.has("min") + tr.has("max");
+      if (given != 1) tr.fail("", "give exactly one of \"value\", \"min\" and \"max\"");
+      if (tr.has("min")) t.side = TargetSide::at_least, t.value = tr.number("min");
+      else if (tr.has("max")) t.side = TargetSide::at_most, t.value = tr.number("max");
+      else t.value = tr.number("value");
       t.weight = tr.number("weight", 1);
       if (!(t.weight > 0)) tr.fail("weight", "must be > 0");
       tr.finish();

@@ -102,11 +102,19 @@ struct Case {
   std::vector<Override> set;  // on top of the study's "set"
 };
 
+// "value": the output should equal it; "min" / "max": a one-sided target, free on its side of
+// the bound (a sign the paper states without a number, e.g. a backward flip at high stiffness).
+enum class TargetSide { equal, at_least, at_most };
+
 struct Target {
   std::size_t case_index = 0;
   const sweep::OutputField* output = nullptr;
-  double value = 0, weight = 1;
+  TargetSide side = TargetSide::equal;
+  double value = 0, weight = 1;  // value: the target value or the bound
 };
+
+// The target's residual: output - value, or, one-sided, its violation of the bound (0 when met).
+double target_residual(const Target& t, double output);
 
 struct CalibrateSpec {
   std::vector<Case> cases;

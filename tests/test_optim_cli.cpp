@@ -190,7 +190,9 @@ TEST(OptimCli, CalibrationRecoversKnownParametersFromAPerturbedStart) {
        {"targets", json::array({{{"case", "on"}, {"output", "omega_final"}, {"value", on.omega_final}},
                                 {{"case", "on"}, {"output", "jump_height"}, {"value", on.jump_height}, {"weight", 100}},
                                 {{"case", "off"}, {"output", "jump_distance"}, {"value", off.jump_distance}, {"weight", 100}},
-                                {{"case", "held"}, {"output", "omega_final"}, {"value", held.omega_final}}})},
+                                {{"case", "held"}, {"output", "omega_final"}, {"value", held.omega_final}},
+                                // met at the truth: costs nothing there
+                                {{"case", "off"}, {"output", "jump_height"}, {"max", off.jump_height + 0.01}, {"weight", 100}}})},
        {"stop", {{"maxeval", 150}, {"xtol_rel", 1e-9}}}},
       {{"csv", dir.file("history.csv")}, {"model", dir.file("fitted.json")}});
   const auto r = run_cli({"optimize", study});
@@ -199,7 +201,10 @@ TEST(OptimCli, CalibrationRecoversKnownParametersFromAPerturbedStart) {
   EXPECT_NEAR(j["fitted"]["k"].get<double>(), k_true, 0.5);
   EXPECT_NEAR(j["fitted"]["drive"].get<double>(), d_true, 1e-4);
   EXPECT_LT(j.at("objective").get<double>(), 1e-8);
-  ASSERT_EQ(j.at("residuals").size(), 4u);
+  ASSERT_EQ(j.at("residuals").size(), 5u);
+  EXPECT_EQ(j["residuals"][4]["side"], "max");
+  EXPECT_EQ(j["residuals"][4]["residual"].get<double>(), 0.0);
+  EXPECT_EQ(j["residuals"][0]["side"], "value");
   EXPECT_EQ(j["residuals"][2]["case"], "off");
   EXPECT_LT(std::abs(j["residuals"][0]["residual"].get<double>()), 1e-4);
   EXPECT_EQ(j["residuals"][3]["case"], "held");

@@ -89,6 +89,25 @@ TEST(OptimStudy, SearchDefaultsAndStart) {
   EXPECT_EQ(s.search.stop.maxeval, 200);
 }
 
+TEST(OptimStudy, OneSidedTargetsCostOnlyTheirViolation) {
+  StudyFiles f;
+  const json block = test::without(test::with(calibrate_block(), "/targets/0/min", 0.1), "/targets/0/value");
+  const OptimizeStudy s = load_optimize_study(f.write({{"optimize", block}}));
+  const Target& t = s.calibrate.targets.at(0);
+  EXPECT_EQ(t.side, TargetSide::at_least);
+  EXPECT_EQ(t.value, 0.1);
+  EXPECT_EQ(target_residual(t, 0.3), 0.0);
+  EXPECT_DOUBLE_EQ(target_residual(t, -0.2), -0.3);
+  Target at_most = t;
+  at_most.side = TargetSide::at_most;
+  EXPECT_DOUBLE_EQ(target_residual(at_most, 0.3), 0.2);
+  EXPECT_EQ(target_residual(at_most, -0.2), 0.0);
+  Target equal = t;
+  equal.side = TargetSide::equal;
+  EXPECT_DOUBLE_EQ(target_residual(equal, 0.3), 0.2);
+  EXPECT_DOUBLE_EQ(target_residual(equal, -0.2), -0.3);
+}
+
 TEST(OptimStudy, CalibrateCasesAndTargets) {
   StudyFiles f;
   const OptimizeStudy s = load_optimize_study(f.write({{"optimize", calibrate_block()}}));
@@ -150,6 +169,11 @@ TEST(OptimStudy, BadBlocksNameTheirPointer) {
   expect_error(with_block(c, "/targets/0/case", "of"), "/optimize/targets/0/case", "no case is named 'of'");
   expect_error(without_key(c, "/targets/0/case"), "/optimize/targets/0", "say which one");
   expect_error(with_block(c, "/targets/0/weight", 0), "/optimize/targets/0/weight", "must be > 0");
+  expect_error(with_block(c, "/targets/0/min", 1), "/optimize/targets/0", "exactly one of \"value\", \"min\" and \"max\"");
+  expect_error(without_key(c, "/targets/0/value"), "/optimize/targets/0", "exactly one of");
+  expect_error(with_block(c, "/targets/0/vlaue", 1), "/optimize/targets/0/vlaue", "unknown key");
+  expect_error({{"optimize", test::without(test::with(c, "/targets/0/max", "big"), "/targets/0/value")}}, "/optimize/targets/0/max",
+               "expected a number");
   expect_error(with_block(c, "/cases/1/set", {{"/epj/stiffness", -1.0}}), "/optimize/cases/1/set/~1epj~1stiffness", "must be positive");
   expect_error(with_block(c, "/cases/1/set", {{"/epj/enabled", 1}}), "/optimize/cases/1/set/~1epj~1enabled", "expected a boolean");
   expect_error(with_block(c, "/cases/1/set", {{"/epj/damping", -1.0}}), "/optimize/cases/1/set/~1epj~1damping", "does not accept");
