@@ -94,10 +94,14 @@ void angle_row(int parent, int child, double scale, int row, ConstraintEval& out
 
 void evaluate_constraints(const Model& model, const Mode& mode, const RowLayout& layout, const Eigen::VectorXd& q,
                           const Eigen::VectorXd& v, ConstraintEval& out) {
+  evaluate_constraints(model, mode, layout, Rotations(q), q, v, out);
+}
+
+void evaluate_constraints(const Model& model, const Mode& mode, const RowLayout& layout, const Rotations& R,
+                          const Eigen::VectorXd& q, const Eigen::VectorXd& v, ConstraintEval& out) {
   out.J.setZero();
   out.c.setZero();
   out.gamma.setZero();
-  const Rotations R(q);
   int row = 0;
   for (const Joint& j : model.joints) {
     point_rows(R, v, j.parent, j.parent_point, +1.0, row, out);

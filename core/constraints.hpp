@@ -4,6 +4,7 @@
 // positive multiplier pushes the system back into it.
 #pragma once
 
+#include "kinematics.hpp"
 #include "mode.hpp"
 #include "model.hpp"
 
@@ -25,5 +26,8 @@ void rows_by_body(const Model& model, const RowLayout& layout, std::vector<std::
 
 void evaluate_constraints(const Model& model, const Mode& mode, const RowLayout& layout, const Eigen::VectorXd& q,
                           const Eigen::VectorXd& v, ConstraintEval& out);
+// The same with the body rotations at q already computed.
+void evaluate_constraints(const Model& model, const Mode& mode, const RowLayout& layout, const Rotations& R,
+                          const Eigen::VectorXd& q, const Eigen::VectorXd& v, ConstraintEval& out);
 
 }  // namespace jumpsim

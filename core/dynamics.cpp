@@ -1,52 +1,138 @@
 #include "dynamics.hpp"
 
 #include "forces.hpp"
+#include "kinematics.hpp"
 
 #include <Eigen/LU>
+
+#include <cmath>
 
 namespace jumpsim {
 
 namespace {
 
-// Factorises A = J M^-1 J^T (Cholesky) for the rows currently in ws.constraints.J.
-// M is block-diagonal per body and a row touches at most four bodies, so A is summed body
-// by body over the rows that involve each: a few hundred multiply-adds instead of the
-// m^2 n of a dense product.
+// The Schur complement is small (rows ~ 10-14) and changes at every evaluation: plain loops
+// over the workspace's buffers, with J's sparsity, cost a fraction of Eigen's dynamic-size
+// products and factorisation at this size. J is column-major (rows x n), so a body's three
+// columns are contiguous over the rows.
+
+// A = J M^-1 J^T, factorised in place as A = U^T U (U = L^T upper triangular, column i of U
+// holding row i of L, so that every inner product runs over contiguous memory); ws.inv_pivot
+// gets 1 / U(i, i). M is block-diagonal per body and a row touches at most four bodies, so A
+// is summed body by body over the rows that involve each.
 bool factorize(Workspace& ws) {
-  if (ws.layout.rows == 0) return true;
-  const Eigen::MatrixXd& J = ws.constraints.J;
-  ws.WJt.noalias() = ws.inv_mass.asDiagonal() * J.transpose();
-  ws.A.setZero();
+  const int m = ws.layout.rows;
+  if (m == 0) return true;
+  const double* J = ws.constraints.J.data();
+  double* U = ws.A.data();
+  std::fill(U, U + m * m, 0.0);
   for (std::size_t b = 0; b < ws.rows_of_body.size(); ++b) {
     const std::vector<int>& rows = ws.rows_of_body[b];
     const int c = 3 * static_cast<int>(b);
-    for (std::size_t i = 0; i < rows.size(); ++i)
-      for (std::size_t j = 0; j <= i; ++j)  // rows ascending: (rows[i], rows[j]) is in the lower triangle
-        ws.A(rows[i], rows[j]) += J(rows[i], c) * ws.WJt(c, rows[j]) + J(rows[i], c + 1) * ws.WJt(c + 1, rows[j]) +
-                                  J(rows[i], c + 2) * ws.WJt(c + 2, rows[j]);
+    const double *J0 = J + c * m, *J1 = J0 + m, *J2 = J1 + m;
+    const double w0 = ws.inv_mass[c], w1 = ws.inv_mass[c + 1], w2 = ws.inv_mass[c + 2];
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      const int ri = rows[i];
+      const double a0 = J0[ri], a1 = J1[ri], a2 = J2[ri];
+      double* column = U + ri * m;  // rows ascending: (rows[j], rows[i]) is in the upper triangle
+      for (std::size_t j = 0; j <= i; ++j) {
+        const int rj = rows[j];
+        column[rj] += a0 * (w0 * J0[rj]) + a1 * (w1 * J1[rj]) + a2 * (w2 * J2[rj]);
+      }
+    }
   }
-  ws.llt.compute(ws.A);  // reads the lower triangle
-  if (ws.llt.info() != Eigen::Success) return false;
+  double max_diagonal = 0, min_pivot = HUGE_VAL;
+  for (int i = 0; i < m; ++i) max_diagonal = std::max(max_diagonal, U[i + i * m]);
+  for (int j = 0; j < m; ++j) {
+    double* uj = U + j * m;
+    for (int i = 0; i < j; ++i) {  // U(i, j) = (A(i, j) - sum_k<i U(k, i) U(k, j)) / U(i, i)
+      const double* ui = U + i * m;
+      double s = uj[i];
+      for (int k = 0; k < i; ++k) s -= ui[k] * uj[k];
+      uj[i] = s * ws.inv_pivot[i];
+    }
+    double d = uj[j];
+    for (int k = 0; k < j; ++k) d -= uj[k] * uj[k];
+    if (!(d > 0)) return false;
+    min_pivot = std::min(min_pivot, d);
+    const double u = std::sqrt(d);
+    uj[j] = u;
+    ws.inv_pivot[j] = 1.0 / u;
+  }
   // Dependent rows show up as a vanishing pivot.
-  const double scale = ws.A.diagonal().maxCoeff();
-  return ws.llt.matrixLLT().diagonal().cwiseAbs2().minCoeff() > 1e-13 * scale;
+  return min_pivot > 1e-13 * max_diagonal;
+}
+
+// x <- A^-1 x with the factorisation of the last factorize().
+void solve_schur(const Workspace& ws, double* x) {
+  const int m = ws.layout.rows;
+  const double* U = ws.A.data();
+  for (int i = 0; i < m; ++i) {  // U^T y = x
+    const double* ui = U + i * m;
+    double s = x[i];
+    for (int k = 0; k < i; ++k) s -= ui[k] * x[k];
+    x[i] = s * ws.inv_pivot[i];
+  }
+  for (int i = m - 1; i >= 0; --i) {  // U x = y, column by column
+    const double* ui = U + i * m;
+    x[i] *= ws.inv_pivot[i];
+    for (int k = 0; k < i; ++k) x[k] -= ui[k] * x[i];
+  }
+}
+
+// out = J x (x of size n).
+void multiply_jacobian(const Workspace& ws, const double* x, double* out) {
+  const int m = ws.layout.rows;
+  const double* J = ws.constraints.J.data();
+  std::fill(out, out + m, 0.0);
+  for (std::size_t b = 0; b < ws.rows_of_body.size(); ++b) {
+    const int c = 3 * static_cast<int>(b);
+    const double *J0 = J + c * m, *J1 = J0 + m, *J2 = J1 + m;
+    const double x0 = x[c], x1 = x[c + 1], x2 = x[c + 2];
+    for (int r : ws.rows_of_body[b]) out[r] += J0[r] * x0 + J1[r] * x1 + J2[r] * x2;
+  }
+}
+
+// x += scale M^-1 J^T y (y of size rows): the response of the coordinates to row impulses.
+void add_response(const Workspace& ws, const double* y, double scale, double* x) {
+  const int m = ws.layout.rows;
+  const double* J = ws.constraints.J.data();
+  for (std::size_t b = 0; b < ws.rows_of_body.size(); ++b) {
+    const int c = 3 * static_cast<int>(b);
+    const double *J0 = J + c * m, *J1 = J0 + m, *J2 = J1 + m;
+    double s0 = 0, s1 = 0, s2 = 0;
+    for (int r : ws.rows_of_body[b]) {
+      s0 += J0[r] * y[r];
+      s1 += J1[r] * y[r];
+      s2 += J2[r] * y[r];
+    }
+    x[c] += scale * ws.inv_mass[c] * s0;
+    x[c + 1] += scale * ws.inv_mass[c + 1] * s1;
+    x[c + 2] += scale * ws.inv_mass[c + 2] * s2;
+  }
+}
+
+// The mass-metric projection x <- x - M^-1 J^T A^-1 J x with the current factorisation.
+void remove_row_component(Workspace& ws, double* x) {
+  multiply_jacobian(ws, x, ws.row_scratch.data());
+  solve_schur(ws, ws.row_scratch.data());
+  add_response(ws, ws.row_scratch.data(), -1.0, x);
 }
 
 }  // namespace
 
 bool solve_dynamics(Workspace& ws, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
-  ws.dissipation = applied_forces(*ws.model, q, v, ws.f);
-  if (ws.layout.rows == 0) {
-    ws.a = ws.inv_mass.cwiseProduct(ws.f);
-    return true;
-  }
-  evaluate_constraints(*ws.model, ws.mode, ws.layout, q, v, ws.constraints);
-  if (!factorize(ws)) return false;
-  ws.rhs = -ws.constraints.gamma;
-  ws.rhs.noalias() -= ws.WJt.transpose() * ws.f;
-  ws.lambda = ws.llt.solve(ws.rhs);
+  const Rotations R(q);
+  ws.dissipation = applied_forces(*ws.model, R, q, v, ws.f);
   ws.a = ws.inv_mass.cwiseProduct(ws.f);
-  ws.a.noalias() += ws.WJt * ws.lambda;
+  if (ws.layout.rows == 0) return true;
+  evaluate_constraints(*ws.model, ws.mode, ws.layout, R, q, v, ws.constraints);
+  if (!factorize(ws)) return false;
+  // A lambda = -gamma - J M^-1 f
+  multiply_jacobian(ws, ws.a.data(), ws.lambda.data());
+  for (int i = 0; i < ws.layout.rows; ++i) ws.lambda[i] = -ws.constraints.gamma[i] - ws.lambda[i];
+  solve_schur(ws, ws.lambda.data());
+  add_response(ws, ws.lambda.data(), 1.0, ws.a.data());
   return true;
 }
 
@@ -58,8 +144,9 @@ double project_positions(Workspace& ws, Eigen::VectorXd& q, double tol, int max_
     residual = ws.constraints.c.cwiseAbs().maxCoeff();
     if (residual <= tol || it == max_iter) break;
     if (!factorize(ws)) break;
-    ws.row_scratch = ws.llt.solve(ws.constraints.c);
-    q.noalias() -= ws.WJt * ws.row_scratch;
+    ws.row_scratch = ws.constraints.c;
+    solve_schur(ws, ws.row_scratch.data());
+    add_response(ws, ws.row_scratch.data(), -1.0, q.data());
   }
   return residual;
 }
@@ -68,9 +155,7 @@ void project_velocities(Workspace& ws, const Eigen::VectorXd& q, Eigen::VectorXd
   if (ws.layout.rows == 0) return;
   evaluate_constraints(*ws.model, ws.mode, ws.layout, q, v, ws.constraints);
   if (!factorize(ws)) return;
-  ws.rhs.noalias() = ws.constraints.J * v;
-  ws.row_scratch = ws.llt.solve(ws.rhs);
-  v.noalias() -= ws.WJt * ws.row_scratch;
+  remove_row_component(ws, v.data());
 }
 
 void project_state(Workspace& ws, Eigen::VectorXd& q, Eigen::VectorXd& v, double tol) {
@@ -80,33 +165,31 @@ void project_state(Workspace& ws, Eigen::VectorXd& q, Eigen::VectorXd& v, double
     if (!factorize(ws)) return;
     const double residual = ws.constraints.c.cwiseAbs().maxCoeff();
     if (residual > tol) {
-      ws.row_scratch = ws.llt.solve(ws.constraints.c);
-      q.noalias() -= ws.WJt * ws.row_scratch;
+      ws.row_scratch = ws.constraints.c;
+      solve_schur(ws, ws.row_scratch.data());
+      add_response(ws, ws.row_scratch.data(), -1.0, q.data());
     }
     // Newton converges quadratically from a drift of ~tolerance: after one step the
     // residual is far below tol, and the Jacobian at the old q serves the velocities.
     if (residual <= 1e3 * tol || residual <= tol) break;
   }
-  ws.rhs.noalias() = ws.constraints.J * v;
-  ws.row_scratch = ws.llt.solve(ws.rhs);
-  v.noalias() -= ws.WJt * ws.row_scratch;
+  remove_row_component(ws, v.data());
 }
 
 void project_tangent(Workspace& ws, Eigen::Ref<Eigen::VectorXd> x) {
   // Uses the factorisation left by the last project_velocities at the same q.
   if (ws.layout.rows == 0) return;
-  ws.rhs.noalias() = ws.constraints.J * x;
-  ws.row_scratch = ws.llt.solve(ws.rhs);
-  x.noalias() -= ws.WJt * ws.row_scratch;
+  remove_row_component(ws, x.data());
 }
 
 void apply_impulse(Workspace& ws, const Eigen::VectorXd& q, Eigen::VectorXd& v) {
   if (ws.layout.rows == 0) return;
   evaluate_constraints(*ws.model, ws.mode, ws.layout, q, v, ws.constraints);
   factorize(ws);
-  ws.rhs.noalias() = -(ws.constraints.J * v);
-  ws.lambda = ws.llt.solve(ws.rhs);
-  v.noalias() += ws.WJt * ws.lambda;
+  multiply_jacobian(ws, v.data(), ws.lambda.data());
+  for (int i = 0; i < ws.layout.rows; ++i) ws.lambda[i] = -ws.lambda[i];
+  solve_schur(ws, ws.lambda.data());
+  add_response(ws, ws.lambda.data(), 1.0, v.data());
 }
 
 int free_dof(const Workspace& ws, const Eigen::VectorXd& q, int rows) {

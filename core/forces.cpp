@@ -49,10 +49,14 @@ double epj_phi(const Model& m, const Eigen::VectorXd& q) {
 }
 
 double applied_forces(const Model& m, const Eigen::VectorXd& q, const Eigen::VectorXd& v, Eigen::VectorXd& f) {
+  return applied_forces(m, Rotations(q), q, v, f);
+}
+
+double applied_forces(const Model& m, const Rotations& R, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
+                      Eigen::VectorXd& f) {
   f.setZero();
   for (std::size_t b = 0; b < m.bodies.size(); ++b) f[3 * b + 1] = -m.bodies[b].mass * m.gravity;
   double dissipation = 0;
-  const Rotations R(q);
   for (const LinearSpring& s : m.springs)
     dissipation += add_linear_spring(s, R, q, v, f);
   if (m.has_epj()) dissipation += add_linear_spring(m.epj_spring, R, q, v, f);

@@ -1,6 +1,7 @@
 // Applied (non-constraint) generalised forces and the energies that go with them.
 #pragma once
 
+#include "kinematics.hpp"
 #include "model.hpp"
 
 #include <Eigen/Core>
@@ -10,6 +11,9 @@ namespace jumpsim {
 // Generalised force f (size n: Fx, Fy, torque about the CoM for each body) from gravity and
 // every spring and damper; returns the power they dissipate (W, >= 0).
 double applied_forces(const Model& model, const Eigen::VectorXd& q, const Eigen::VectorXd& v, Eigen::VectorXd& f);
+// The same with the body rotations at q already computed.
+double applied_forces(const Model& model, const Rotations& R, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
+                      Eigen::VectorXd& f);
 
 struct Energy {
   double kinetic = 0, gravity = 0, elastic = 0;

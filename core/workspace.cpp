@@ -31,12 +31,9 @@ void Workspace::set_mode(const Mode& new_mode) {
   constraints.c.resize(m);
   constraints.gamma.resize(m);
   lambda.resize(m);
-  rhs.resize(m);
   row_scratch.resize(m);
-  WJt.resize(n, m);
   A.resize(m, m);
-  // Factorising a matrix of the new size sizes the LLT's storage here, once per mode.
-  llt.compute(Eigen::MatrixXd::Identity(m, m));
+  inv_pivot.resize(m);
   rows_by_body(*model, layout, rows_of_body);
 }
 

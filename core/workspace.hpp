@@ -7,7 +7,6 @@
 #include "mode.hpp"
 #include "model.hpp"
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 
 #include <memory>
@@ -38,10 +37,9 @@ struct Workspace {
 
   Eigen::VectorXd inv_mass;  // diagonal of M^-1
   ConstraintEval constraints;
-  Eigen::VectorXd q, v, f, a, lambda, rhs, dq, row_scratch;
-  Eigen::MatrixXd WJt;  // M^-1 J^T, n x rows
-  Eigen::MatrixXd A;    // J M^-1 J^T (lower triangle)
-  Eigen::LLT<Eigen::MatrixXd> llt;
+  Eigen::VectorXd q, v, f, a, lambda, dq, row_scratch;
+  Eigen::MatrixXd A;          // J M^-1 J^T, then its Cholesky factor L^T in the upper triangle
+  Eigen::VectorXd inv_pivot;  // 1 / L(i, i)
   std::vector<std::vector<int>> rows_of_body;  // sparsity of J in this mode
   double dissipation = 0;  // W, from the last dynamics evaluation
 
