@@ -122,7 +122,10 @@ void remove_row_component(Workspace& ws, double* x) {
 }  // namespace
 
 bool solve_dynamics(Workspace& ws, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
-  const Rotations R(q);
+  return solve_dynamics(ws, Rotations(q), q, v);
+}
+
+bool solve_dynamics(Workspace& ws, const Rotations& R, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
   ws.dissipation = applied_forces(*ws.model, R, q, v, ws.f);
   ws.a = ws.inv_mass.cwiseProduct(ws.f);
   if (ws.layout.rows == 0) return true;

@@ -6,6 +6,7 @@
 // projections onto the constraint manifold and the plastic impact impulses.
 #pragma once
 
+#include "kinematics.hpp"
 #include "workspace.hpp"
 
 #include <Eigen/Core>
@@ -15,6 +16,8 @@ namespace jumpsim {
 // Fills ws.f, ws.a, ws.lambda and ws.dissipation for state (q, v). Allocation-free.
 // Returns false if the constraint rows are degenerate (singular Schur complement).
 bool solve_dynamics(Workspace& ws, const Eigen::VectorXd& q, const Eigen::VectorXd& v);
+// The same with the body rotations at q already computed.
+bool solve_dynamics(Workspace& ws, const Rotations& R, const Eigen::VectorXd& q, const Eigen::VectorXd& v);
 
 // Newton iterations that move q the least (in the mass metric) onto c(q) = 0; returns the
 // final max-norm residual. Allocation-free.

@@ -45,6 +45,9 @@ namespace {
 constexpr double kOff = 1.0;  // value of a guard that cannot fire in this mode
 
 double height(const Eigen::VectorXd& q, const BodyPoint& p) { return world_point(q, p.body, p.local).y(); }
+double height(const Rotations& R, const Eigen::VectorXd& q, const BodyPoint& p) {
+  return q[3 * p.body + 1] + R.arm(p.body, p.local).y();
+}
 
 double distance_guard(double d, bool armed) { return armed ? d : (kArmDistance - d) * (d + kPenetration); }
 
@@ -70,8 +73,9 @@ void evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eigen:
   const GuardTable gt = guard_table(m);
   const Mode& mode = ws.mode;
   const RowLayout& L = ws.layout;
+  const Rotations R(q);
   bool forces_ok = true;
-  if (needs_forces(mode)) forces_ok = solve_dynamics(ws, q, v);
+  if (needs_forces(mode)) forces_ok = solve_dynamics(ws, R, q, v);
   auto force = [&](int row) { return forces_ok ? ws.lambda[row] : kOff; };
 
   switch (mode.epj) {
@@ -88,7 +92,7 @@ void evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eigen:
   }
   for (std::size_t k = 0; k < m.contacts.size(); ++k)
     g[gt.contact0 + k] = mode.contact_active[k] ? force(L.contact_row[k])
-                                                : distance_guard(height(q, m.contacts[k]), h.armed[gt.contact0 + k]);
+                                                : distance_guard(height(R, q, m.contacts[k]), h.armed[gt.contact0 + k]);
   for (std::size_t s = 0; s < m.stops.size(); ++s) {
     switch (mode.stops[s]) {
       case StopState::free: g[gt.stop0 + s] = distance_guard(stop_distance(m, q, s), h.armed[gt.stop0 + s]); break;
@@ -102,7 +106,7 @@ void evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eigen:
     g[gt.slip_forward] = m.foot.mu * normal - tangential;
     g[gt.slip_backward] = m.foot.mu * normal + tangential;
   } else {
-    g[gt.foot] = distance_guard(height(q, m.foot.point), h.armed[gt.foot]);
+    g[gt.foot] = distance_guard(height(R, q, m.foot.point), h.armed[gt.foot]);
     g[gt.slip_forward] = g[gt.slip_backward] = kOff;
   }
   g[gt.apex] = h.airborne ? momentum(m, q, v).com_velocity.y() : kOff;
