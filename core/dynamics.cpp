@@ -125,7 +125,7 @@ bool solve_dynamics(Workspace& ws, const Eigen::VectorXd& q, const Eigen::Vector
   return solve_dynamics(ws, Rotations(q), q, v);
 }
 
-bool solve_dynamics(Workspace& ws, const Rotations& R, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
+bool solve_constraint_forces(Workspace& ws, const Rotations& R, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
   ws.dissipation = applied_forces(*ws.model, R, q, v, ws.f);
   ws.a = ws.inv_mass.cwiseProduct(ws.f);
   if (ws.layout.rows == 0) return true;
@@ -135,7 +135,12 @@ bool solve_dynamics(Workspace& ws, const Rotations& R, const Eigen::VectorXd& q,
   multiply_jacobian(ws, ws.a.data(), ws.lambda.data());
   for (int i = 0; i < ws.layout.rows; ++i) ws.lambda[i] = -ws.constraints.gamma[i] - ws.lambda[i];
   solve_schur(ws, ws.lambda.data());
-  add_response(ws, ws.lambda.data(), 1.0, ws.a.data());
+  return true;
+}
+
+bool solve_dynamics(Workspace& ws, const Rotations& R, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
+  if (!solve_constraint_forces(ws, R, q, v)) return false;
+  if (ws.layout.rows > 0) add_response(ws, ws.lambda.data(), 1.0, ws.a.data());
   return true;
 }
 

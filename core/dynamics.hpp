@@ -19,6 +19,10 @@ bool solve_dynamics(Workspace& ws, const Eigen::VectorXd& q, const Eigen::Vector
 // The same with the body rotations at q already computed.
 bool solve_dynamics(Workspace& ws, const Rotations& R, const Eigen::VectorXd& q, const Eigen::VectorXd& v);
 
+// Only the constraint forces: ws.f, ws.lambda and ws.dissipation as solve_dynamics gives
+// them, ws.a left holding M^-1 f (what the guards need, a row solve cheaper).
+bool solve_constraint_forces(Workspace& ws, const Rotations& R, const Eigen::VectorXd& q, const Eigen::VectorXd& v);
+
 // Newton iterations that move q the least (in the mass metric) onto c(q) = 0; returns the
 // final max-norm residual. Allocation-free.
 double project_positions(Workspace& ws, Eigen::VectorXd& q, double tol, int max_iter = 8);

@@ -75,7 +75,7 @@ void evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eigen:
   const RowLayout& L = ws.layout;
   const Rotations R(q);
   bool forces_ok = true;
-  if (needs_forces(mode)) forces_ok = solve_dynamics(ws, R, q, v);
+  if (needs_forces(mode)) forces_ok = solve_constraint_forces(ws, R, q, v);
   auto force = [&](int row) { return forces_ok ? ws.lambda[row] : kOff; };
 
   switch (mode.epj) {
