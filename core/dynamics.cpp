@@ -5,7 +5,9 @@
 
 #include <Eigen/LU>
 
+#include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace jumpsim {
 
@@ -15,6 +17,80 @@ namespace {
 // over the workspace's buffers, with J's sparsity, cost a fraction of Eigen's dynamic-size
 // products and factorisation at this size. J is column-major (rows x n), so a body's three
 // columns are contiguous over the rows.
+
+// The triangular kernels take the size as a template argument up to kFixedRows, so that
+// their short loops unroll completely: at ten-odd rows the loop control and the mispredicted
+// exits of the triangular loops cost as much as the arithmetic. M = 0: any size.
+constexpr int kFixedRows = 16;
+
+// A (upper triangle, column-major m x m) = U^T U in place; inv_pivot = 1 / U(i, i).
+template <int M>
+bool cholesky(double* U, double* inv_pivot, int rows) {
+  const int m = M > 0 ? M : rows;
+  double max_diagonal = 0, min_pivot = HUGE_VAL;
+  for (int i = 0; i < m; ++i) max_diagonal = std::max(max_diagonal, U[i + i * m]);
+#pragma GCC unroll 16
+  for (int j = 0; j < m; ++j) {
+    double* uj = U + j * m;
+#pragma GCC unroll 16
+    for (int i = 0; i < j; ++i) {  // U(i, j) = (A(i, j) - sum_k<i U(k, i) U(k, j)) / U(i, i)
+      const double* ui = U + i * m;
+      double s = uj[i];
+#pragma GCC unroll 16
+      for (int k = 0; k < i; ++k) s -= ui[k] * uj[k];
+      uj[i] = s * inv_pivot[i];
+    }
+    double d = uj[j];
+#pragma GCC unroll 16
+    for (int k = 0; k < j; ++k) d -= uj[k] * uj[k];
+    if (!(d > 0)) return false;
+    min_pivot = std::min(min_pivot, d);
+    const double u = std::sqrt(d);
+    uj[j] = u;
+    inv_pivot[j] = 1.0 / u;
+  }
+  // Dependent rows show up as a vanishing pivot.
+  return min_pivot > 1e-13 * max_diagonal;
+}
+
+// x <- (U^T U)^-1 x.
+template <int M>
+void solve(const double* U, const double* inv_pivot, int rows, double* x) {
+  const int m = M > 0 ? M : rows;
+#pragma GCC unroll 16
+  for (int i = 0; i < m; ++i) {  // U^T y = x
+    const double* ui = U + i * m;
+    double s = x[i];
+#pragma GCC unroll 16
+    for (int k = 0; k < i; ++k) s -= ui[k] * x[k];
+    x[i] = s * inv_pivot[i];
+  }
+#pragma GCC unroll 16
+  for (int i = m - 1; i >= 0; --i) {  // U x = y, column by column
+    const double* ui = U + i * m;
+    x[i] *= inv_pivot[i];
+#pragma GCC unroll 16
+    for (int k = 0; k < i; ++k) x[k] -= ui[k] * x[i];
+  }
+}
+
+template <int... Sizes>
+bool cholesky_dispatch(std::integer_sequence<int, Sizes...>, double* U, double* inv_pivot, int m) {
+  bool ok = false;
+  const bool fixed = ((m == Sizes + 1 && (ok = cholesky<Sizes + 1>(U, inv_pivot, m), true)) || ...);
+  return fixed ? ok : cholesky<0>(U, inv_pivot, m);
+}
+bool cholesky_any_size(double* U, double* inv_pivot, int m) {
+  return cholesky_dispatch(std::make_integer_sequence<int, kFixedRows>(), U, inv_pivot, m);
+}
+
+template <int... Sizes>
+void solve_dispatch(std::integer_sequence<int, Sizes...>, const double* U, const double* inv_pivot, int m, double* x) {
+  if (!((m == Sizes + 1 && (solve<Sizes + 1>(U, inv_pivot, m, x), true)) || ...)) solve<0>(U, inv_pivot, m, x);
+}
+void solve_any_size(const double* U, const double* inv_pivot, int m, double* x) {
+  solve_dispatch(std::make_integer_sequence<int, kFixedRows>(), U, inv_pivot, m, x);
+}
 
 // A = J M^-1 J^T, factorised in place as A = U^T U (U = L^T upper triangular, column i of U
 // holding row i of L, so that every inner product runs over contiguous memory); ws.inv_pivot
@@ -41,44 +117,11 @@ bool factorize(Workspace& ws) {
       }
     }
   }
-  double max_diagonal = 0, min_pivot = HUGE_VAL;
-  for (int i = 0; i < m; ++i) max_diagonal = std::max(max_diagonal, U[i + i * m]);
-  for (int j = 0; j < m; ++j) {
-    double* uj = U + j * m;
-    for (int i = 0; i < j; ++i) {  // U(i, j) = (A(i, j) - sum_k<i U(k, i) U(k, j)) / U(i, i)
-      const double* ui = U + i * m;
-      double s = uj[i];
-      for (int k = 0; k < i; ++k) s -= ui[k] * uj[k];
-      uj[i] = s * ws.inv_pivot[i];
-    }
-    double d = uj[j];
-    for (int k = 0; k < j; ++k) d -= uj[k] * uj[k];
-    if (!(d > 0)) return false;
-    min_pivot = std::min(min_pivot, d);
-    const double u = std::sqrt(d);
-    uj[j] = u;
-    ws.inv_pivot[j] = 1.0 / u;
-  }
-  // Dependent rows show up as a vanishing pivot.
-  return min_pivot > 1e-13 * max_diagonal;
+  return cholesky_any_size(U, ws.inv_pivot.data(), m);
 }
 
 // x <- A^-1 x with the factorisation of the last factorize().
-void solve_schur(const Workspace& ws, double* x) {
-  const int m = ws.layout.rows;
-  const double* U = ws.A.data();
-  for (int i = 0; i < m; ++i) {  // U^T y = x
-    const double* ui = U + i * m;
-    double s = x[i];
-    for (int k = 0; k < i; ++k) s -= ui[k] * x[k];
-    x[i] = s * ws.inv_pivot[i];
-  }
-  for (int i = m - 1; i >= 0; --i) {  // U x = y, column by column
-    const double* ui = U + i * m;
-    x[i] *= ws.inv_pivot[i];
-    for (int k = 0; k < i; ++k) x[k] -= ui[k] * x[i];
-  }
-}
+void solve_schur(const Workspace& ws, double* x) { solve_any_size(ws.A.data(), ws.inv_pivot.data(), ws.layout.rows, x); }
 
 // out = J x (x of size n).
 void multiply_jacobian(const Workspace& ws, const double* x, double* out) {
