@@ -78,11 +78,15 @@ void point_rows(const Rotations& R, const Eigen::VectorXd& v, int b, const Vec2&
                 ConstraintEval& out) {
   const Vec2 r = R.arm(b, local);
   const double w = v[3 * b + 2];
-  out.J(row, 3 * b) += sign;
-  out.J(row + 1, 3 * b + 1) += sign;
-  out.J(row, 3 * b + 2) += sign * -r.y();
-  out.J(row + 1, 3 * b + 2) += sign * r.x();
-  out.gamma.segment<2>(row) += sign * -w * w * r;
+  const Eigen::Index m = out.J.rows();
+  double* J = out.J.data() + row;  // column-major: (row, col) at row + col m
+  J[3 * b * m] += sign;
+  J[1 + (3 * b + 1) * m] += sign;
+  J[(3 * b + 2) * m] += sign * -r.y();
+  J[1 + (3 * b + 2) * m] += sign * r.x();
+  const double centripetal = sign * -w * w;
+  out.gamma[row] += centripetal * r.x();
+  out.gamma[row + 1] += centripetal * r.y();
 }
 
 void angle_row(int parent, int child, double scale, int row, ConstraintEval& out) {
