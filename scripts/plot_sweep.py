@@ -584,12 +584,12 @@ def plot_lines(sw, args):
             ax.axhline(gv, color="gray", linewidth=0.8, linestyle=":", zorder=1)
         for bx, by, bs, bc in pending:
             draw_status_markers(ax, bx, by, bs, bc, counts if k == 0 else {})
-        for text in args.vline or []:
+        for i, text in enumerate(args.vline or []):
             v, lab = parse_line_arg(text, "--vline")
             ax.axvline(v * xu.scale, color="black", linewidth=0.9, linestyle="-.", zorder=1)
-            if k == 0:
+            if k == 0:  # labels one under the other, so that lines close together stay readable
                 ax.annotate(lab or f"{v * xu.scale:.4g} {xu.unit}".strip(), (v * xu.scale, 1),
-                            xycoords=("data", "axes fraction"), xytext=(3, -10),
+                            xycoords=("data", "axes fraction"), xytext=(3, -10 - 10 * i),
                             textcoords="offset points", fontsize=8)
         for text in args.hline or []:
             v, lab = parse_line_arg(text, "--hline")

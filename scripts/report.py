@@ -549,6 +549,41 @@ def spring_facts(model):
             "opens": epj.get("opens", "counterclockwise"), "module_origin": epj.get("module_origin")}
 
 
+def inertia_rows(model):
+    """Each body's inertia against the largest a body of its mass can have within its extent.
+
+    A mass m whose every particle lies within r_max of the CoM has an inertia about the CoM of at
+    most m r_max^2 (all of it on the rim). r_max is the farthest of the body's named points and
+    outline vertices from its CoM, so a model inertia above that bound cannot be built.
+    """
+    rows = []
+    for b in model.get("bodies", []):
+        try:
+            m, inertia, com = float(b["mass"]), float(b["inertia"]), b["com"]
+        except (KeyError, TypeError, ValueError):
+            continue
+        pts = list((b.get("points") or {}).values()) + list(b.get("outline") or [])
+        r_max = max((math.hypot(p[0] - com[0], p[1] - com[1]) for p in pts), default=0.0)
+        bound = m * r_max ** 2
+        rows.append({"body": b.get("name"), "mass": m, "inertia": inertia, "r_max": r_max, "bound": bound,
+                     "ratio": inertia / bound if bound > 0 else math.inf, "realisable": inertia <= bound})
+    return rows
+
+
+def inertia_text(rows):
+    lines = ["A body of mass m whose material lies within r_max of its CoM has an inertia of at most m r_max^2 "
+             "(all of it on the rim); r_max is the farthest of the body's named points and outline vertices from "
+             "its CoM (generated from the model):", ""]
+    lines.append(md_table(["body", "mass", "inertia (kg m^2)", "r_max", "m r_max^2 (kg m^2)", "inertia / bound", "realisable"],
+                          [[f"`{r['body']}`", f"{1000 * r['mass']:.2f} g", g(r["inertia"], 3), mm(r["r_max"]), g(r["bound"], 3),
+                            f"{r['ratio']:.2f}", "yes" if r["realisable"] else "**no**"] for r in rows]))
+    bad = [r["body"] for r in rows if not r["realisable"]]
+    lines.append("")
+    lines.append("Every inertia is realisable by its body's mass and size." if not bad else
+                 "Not realisable: " + ", ".join(f"`{b}`" for b in bad) + " (more inertia than its mass can have within its extent).")
+    return "\n".join(lines)
+
+
 def md_table(header, rows):
     out = ["| " + " | ".join(header) + " |", "|" + "|".join(" --- " for _ in header) + "|"]
     out += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
@@ -634,6 +669,11 @@ def write_md(path, ctx):
     L.append("## Which body is the \"leg\"")
     L.append("")
     L.append(ctx["leg_text"])
+    L.append("")
+
+    L.append("## Are the inertias realisable?")
+    L.append("")
+    L.append(inertia_text(ctx["inertias"]))
     L.append("")
 
     # trends
@@ -801,6 +841,13 @@ EXPLANATION = """Why (hand-written; the research note `/work/research/RESEARCH.m
   models that (O is only the axis, the spring's C and D move with it, no mass moves). The signs of the Fig. 4
   trends follow from the line through G and O: O forward flattens it (omega_final rises with x), O up steepens
   it (falls with y); the zero crossings are where it passes through the CoM.
+- **The baseline against the crossings.** The paper gives the baseline's omega_final (-0.37 rad/s) and the three
+  zero crossings around that baseline, but not the baseline's stiffness or joint position, so the calibration fits
+  them. A baseline at -0.37 rad/s must then lie far enough from each crossing for omega_final to change by
+  0.37 rad/s, and moving it changes its take-off rates and heights too; when the fit prefers a baseline close to
+  the crossings, the -0.37 row is the price (its term in the calibration's residuals says how much). Cases that
+  only ask omega_final = 0 at the crossings could be met by an omega_final that stays near zero everywhere; the
+  one-sided cases beyond each crossing (a backward flip) keep the crossings real.
 - **The zero crossings in x and y** are tied to the CoM position and the leg's geometry, which the paper does not
   give: a calibration that fits the one-jump rows does not pin where the line through G and O passes through the
   CoM, so these rows are the most sensitive to the reconstructed geometry."""
@@ -824,11 +871,13 @@ def calibration_text(cal, model):
     res = cal.get("residuals") or []
     if res:
         cases = {c.get("name"): c.get("set", {}) for c in (cal.get("optimize") or {}).get("cases", [])}
-        lines.append("Its residuals (each target's output in its case: the model with the case's `set`):")
+        lines.append("Its residuals (each target's output in its case: the fitted model with the case's `set`; "
+                     "a target >= or <= is one-sided and costs nothing on its side of the bound):")
         lines.append("")
         lines.append(md_table(["case", "set", "output", "target", "value", "residual", "weight x residual^2", "status"],
                               [[r.get("case"), "`" + json.dumps(cases.get(r.get("case"), {})) + "`", r.get("output"),
-                                g(r.get("target"), 6), g(r.get("value"), 6), g(r.get("residual"), 3),
+                                {"min": ">= ", "max": "<= "}.get(r.get("side"), "") + g(r.get("target"), 6),
+                                g(r.get("value"), 6), g(r.get("residual"), 3),
                                 g(r.get("weighted_square"), 4), r.get("status")] for r in res]))
         lines.append("")
         worst = max(res, key=lambda r: r.get("weighted_square") or 0)
@@ -944,7 +993,7 @@ def main(argv=None):
                           + ").")
     ctx = dict(rows=rows, trends=trs, model=model, model_file=a.model, figures=a.figures, versions=versions,
                missing=missing, sweeps=sweeps, zeros=zeros, leg_text=leg, robust_text=robust_text,
-               trace_text=trace_text, spring=spring_facts(model))
+               trace_text=trace_text, spring=spring_facts(model), inertias=inertia_rows(model))
     if a.calibration:
         ctx["calibration"] = calibration_text(read_json(a.calibration, missing), model)
 
@@ -962,6 +1011,7 @@ def main(argv=None):
                                         "bounds", "roots", "source") if k in r} for r in rows],
         "trends": [{k: t[k] for k in ("name", "claim", "holds", "criterion", "numbers", "check")} for t in trs],
         "leg": leg_info,
+        "inertias": ctx["inertias"],
         "statuses": {n: s.statuses() for n, s in sweeps.items() if s.ok()},
     }
     with open(a.json, "w", encoding="utf-8") as f:

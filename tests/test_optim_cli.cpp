@@ -150,10 +150,15 @@ TEST(OptimCli, MaximiseUnderAConstraint) {
   EXPECT_EQ(best["result"]["status"], "ok");
   EXPECT_EQ(best.at("jump_distance"), best["result"]["jump_distance"]);
   for (const json& c : best.at("constraints")) EXPECT_TRUE(c.at("satisfied").get<bool>());
-  // omega_final falls with k: the constraint binds at one end of the allowed band.
-  const double k = best["parameters"]["k"];
-  EXPECT_GT(k, 1400);
-  EXPECT_LT(k, 1550);
+  // Across the narrow band where |omega_final| <= 0.05 the distance changes monotonically with k,
+  // so the constraint binds at the best point, and a step into the band does not go farther.
+  const double k = best["parameters"]["k"], omega = best["result"]["omega_final"];
+  EXPECT_GT(std::abs(omega), 0.045);
+  const double into_band = omega < 0 ? k + 10 : k - 10;  // omega_final rises with k
+  const Result inside = simulate(load_model(test::with(test::prototype_document(), "/epj/stiffness", into_band), "p"));
+  ASSERT_EQ(inside.status, Status::ok);
+  EXPECT_LT(std::abs(inside.omega_final), std::abs(omega));
+  EXPECT_LT(inside.jump_distance, best["result"]["jump_distance"].get<double>());
   EXPECT_EQ(j.at("starts").size(), 2u);
   EXPECT_FALSE(j["starts"][0].at("nlopt_result").get<std::string>().empty());
   // One history row per evaluation.

@@ -72,6 +72,22 @@ TEST(Reproduction, ReportIsOfTheCommittedPrototype) {
   EXPECT_TRUE(r.at("missing_inputs").empty()) << r.at("missing_inputs").dump();
 }
 
+// Issue 5: each inertia must be realisable by its body's mass and size. A mass m within r_max
+// of its CoM has at most m r_max^2 about it (all of it on the rim); r_max is the farthest named
+// point or outline vertex. The report prints the same check (scripts/report.py, inertia_rows).
+TEST(Reproduction, PrototypeInertiasAreRealisable) {
+  const Model m = load_model(test::prototype_document(), "prototype.json");
+  for (const Body& b : m.bodies) {
+    double r_max = 0;
+    for (const NamedPoint& p : b.points) r_max = std::max(r_max, (p.local - b.com).norm());
+    for (const Vec2& p : b.outline) r_max = std::max(r_max, (p - b.com).norm());
+    EXPECT_LE(b.inertia, b.mass * r_max * r_max) << b.name << ": more inertia than its mass can have within " << r_max << " m";
+  }
+  const json& reported = report().at("inertias");
+  ASSERT_EQ(reported.size(), m.bodies.size());
+  for (std::size_t i = 0; i < m.bodies.size(); ++i) EXPECT_EQ(reported[i].at("realisable"), true) << m.bodies[i].name;
+}
+
 // Rows 1-8: one jump with and one without the EPJ.
 TEST(Reproduction, OneJumpRowsStayWhereTheReportSays) {
   std::map<std::string, Result> by_case;
