@@ -1,0 +1,118 @@
+// core/vector_ops replaces CVODE's serial vector operations and promises bit-identical
+// results: every operation is run here on the same data through SUNDIALS' own serial vector
+// and through ours, and the results are compared bit for bit.
+#include "core/vector_ops.hpp"
+
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <random>
+#include <vector>
+
+namespace jumpsim {
+namespace {
+
+constexpr long kLength = 25;  // the prototype's state: 2 x 12 coordinates + dissipated energy
+
+struct Vectors {
+  SUNContext ctx = nullptr;
+  std::vector<N_Vector> theirs, ours;  // same data, SUNDIALS' ops / ours
+
+  explicit Vectors(int count) {
+    if (SUNContext_Create(nullptr, &ctx) != 0) throw std::runtime_error("SUNContext_Create failed");
+    N_Vector proto_theirs = N_VNew_Serial(kLength, ctx), proto_ours = N_VNew_Serial(kLength, ctx);
+    use_fast_vector_ops(proto_ours);
+    std::mt19937_64 rng(20261212);
+    std::uniform_real_distribution<double> u(-3.0, 3.0);
+    for (int k = 0; k < count; ++k) {
+      N_Vector a = N_VClone(proto_theirs), b = N_VClone(proto_ours);  // clones keep the ops
+      for (long i = 0; i < kLength; ++i) NV_Ith_S(a, i) = NV_Ith_S(b, i) = u(rng) * (i % 7 == 0 ? 1e-9 : 1.0);
+      theirs.push_back(a);
+      ours.push_back(b);
+    }
+    N_VDestroy(proto_theirs);
+    N_VDestroy(proto_ours);
+  }
+  ~Vectors() {
+    for (N_Vector v : theirs) N_VDestroy(v);
+    for (N_Vector v : ours) N_VDestroy(v);
+    SUNContext_Free(&ctx);
+  }
+};
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+void expect_same(N_Vector a, N_Vector b, const char* what) {
+  for (long i = 0; i < kLength; ++i)
+    EXPECT_TRUE(same_bits(NV_Ith_S(a, i), NV_Ith_S(b, i))) << what << " entry " << i << ": " << NV_Ith_S(a, i) << " vs " << NV_Ith_S(b, i);
+}
+
+TEST(VectorOps, ClonesCarryOurOperations) {
+  Vectors v(1);
+  EXPECT_NE(v.theirs[0]->ops->nvlinearsum, v.ours[0]->ops->nvlinearsum);
+}
+
+TEST(VectorOps, ElementwiseOperationsAreBitIdentical) {
+  // Coefficient pairs that take each of SUNDIALS' special cases of z = a x + b y.
+  const std::vector<std::pair<double, double>> coefficients{{1, 1}, {1, -1}, {-1, 1}, {2.5, 2.5}, {0.3, -0.3}, {1, 0.7},
+                                                            {0.7, 1}, {-1, 0.4}, {0.4, -1}, {0.37, -2.1}};
+  Vectors v(3);
+  auto& T = v.theirs;
+  auto& O = v.ours;
+  for (const auto& [a, b] : coefficients) {
+    N_VLinearSum(a, T[0], b, T[1], T[2]);
+    N_VLinearSum(a, O[0], b, O[1], O[2]);
+    expect_same(T[2], O[2], "linear sum");
+    N_VLinearSum(a, T[0], b, T[2], T[2]);  // z aliasing y
+    N_VLinearSum(a, O[0], b, O[2], O[2]);
+    expect_same(T[2], O[2], "linear sum into y");
+  }
+  N_VScale(-0.37, T[0], T[2]), N_VScale(-0.37, O[0], O[2]);
+  expect_same(T[2], O[2], "scale");
+  N_VAbs(T[2], T[2]), N_VAbs(O[2], O[2]);
+  expect_same(T[2], O[2], "abs");
+  N_VInv(T[2], T[1]), N_VInv(O[2], O[1]);
+  expect_same(T[1], O[1], "inverse");
+  N_VAddConst(T[0], 1.25, T[2]), N_VAddConst(O[0], 1.25, O[2]);
+  expect_same(T[2], O[2], "add constant");
+  N_VProd(T[0], T[1], T[2]), N_VProd(O[0], O[1], O[2]);
+  expect_same(T[2], O[2], "product");
+  N_VDiv(T[0], T[1], T[2]), N_VDiv(O[0], O[1], O[2]);
+  expect_same(T[2], O[2], "divide");
+  N_VConst(0.125, T[2]), N_VConst(0.125, O[2]);
+  expect_same(T[2], O[2], "constant");
+}
+
+TEST(VectorOps, ReductionsAreBitIdentical) {
+  Vectors v(2);
+  auto& T = v.theirs;
+  auto& O = v.ours;
+  N_VAbs(T[1], T[1]), N_VAbs(O[1], O[1]);  // weights
+  EXPECT_TRUE(same_bits(N_VWrmsNorm(T[0], T[1]), N_VWrmsNorm(O[0], O[1])));
+  EXPECT_TRUE(same_bits(N_VWSqrSumLocal(T[0], T[1]), N_VWSqrSumLocal(O[0], O[1])));
+  EXPECT_TRUE(same_bits(N_VMaxNorm(T[0]), N_VMaxNorm(O[0])));
+  EXPECT_TRUE(same_bits(N_VMin(T[0]), N_VMin(O[0])));
+  EXPECT_TRUE(same_bits(N_VMinLocal(T[0]), N_VMinLocal(O[0])));
+}
+
+TEST(VectorOps, FusedAndArrayOperationsAreBitIdentical) {
+  Vectors v(8);
+  auto& T = v.theirs;
+  auto& O = v.ours;
+  std::vector<double> c{0.5, -1.0, 2.0, 1.0 / 3.0, -0.25};
+  N_VLinearCombination(5, c.data(), T.data(), T[5]);
+  N_VLinearCombination(5, c.data(), O.data(), O[5]);
+  expect_same(T[5], O[5], "linear combination");
+  N_VScaleAddMulti(3, c.data(), T[0], T.data() + 1, T.data() + 5);
+  N_VScaleAddMulti(3, c.data(), O[0], O.data() + 1, O.data() + 5);
+  for (int i = 5; i < 8; ++i) expect_same(T[i], O[i], "scale add multi");
+  N_VScaleVectorArray(3, c.data(), T.data(), T.data() + 5);
+  N_VScaleVectorArray(3, c.data(), O.data(), O.data() + 5);
+  for (int i = 5; i < 8; ++i) expect_same(T[i], O[i], "scale vector array");
+}
+
+}  // namespace
+}  // namespace jumpsim
