@@ -169,6 +169,42 @@ TEST(Dynamics, AccelerationsSatisfyEveryConstraintRow) {
   }
 }
 
+// A hanging chain of ten links (nine joints + the pinned top: 20 rows) takes the factorisation's
+// any-size path (sizes up to 16 rows are compiled apart); both must satisfy the same equations.
+json chain_document(int links) {
+  json bodies = json::array(), joints = json::array();
+  for (int i = 0; i < links; ++i) {
+    json b = {{"name", "link" + std::to_string(i)}, {"mass", 0.1 + 0.01 * i}, {"inertia", 1e-4 * (1 + i)}, {"com", {0.0, 0.0}},
+              {"points", {{"top", {0.0, 0.05}}, {"bottom", {0.0, -0.05}}}}};
+    if (i == 0) b["angle"] = 0.3;
+    bodies.push_back(b);
+    if (i > 0)
+      joints.push_back({{"name", "j" + std::to_string(i)}, {"parent", "link" + std::to_string(i - 1)}, {"parent_point", "bottom"},
+                        {"child", "link" + std::to_string(i)}, {"child_point", "top"}, {"angle", 0.1 * ((i % 3) - 1)}});
+  }
+  return {{"gravity", 9.81}, {"bodies", bodies}, {"joints", joints}, {"ground", {{"foot", "link0.top"}, {"mu", 100.0}}}};
+}
+
+TEST(Dynamics, ChainBeyondTheFixedSizesSatisfiesEveryRow) {
+  for (int links : {8, 10}) {  // 16 rows (the largest fixed size) and 20 (any size)
+    SCOPED_TRACE(links);
+    const Model m = model_from(chain_document(links));
+    Workspace ws(m);
+    ASSERT_EQ(ws.layout.rows, 2 * links);
+    std::mt19937 rng(5);
+    const VectorXd q = admissible_pose(ws, rng, 0.02);
+    const VectorXd v = admissible_velocity(ws, q, rng, 2.0);
+    ASSERT_TRUE(solve_dynamics(ws, q, v));
+    const ConstraintEval ce = constraints_at(ws, q, v);
+    VectorXd f(ws.n);
+    applied_forces(m, q, v, f);
+    const double scale = (ce.J.cwiseAbs() * ws.a.cwiseAbs()).maxCoeff() + ce.gamma.cwiseAbs().maxCoeff();
+    EXPECT_LT((ce.J * ws.a + ce.gamma).cwiseAbs().maxCoeff(), 1e-12 * scale);
+    const VectorXd residual = mass_matrix(ws) * ws.a - f - ce.J.transpose() * ws.lambda;
+    EXPECT_LT(residual.cwiseAbs().maxCoeff(), 1e-12 * (f.cwiseAbs().maxCoeff() + (ce.J.transpose() * ws.lambda).cwiseAbs().maxCoeff()));
+  }
+}
+
 TEST(Dynamics, JacobianAndVelocityProductMatchFiniteDifferences) {
   const Model m = model_from(test::prototype_document());
   std::mt19937 rng(5);
