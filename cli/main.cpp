@@ -1,6 +1,7 @@
 // jumpsim: command line. User errors print one line and exit 2; a physically failed
 // simulation is a result (exit 0) with its status; any other exception is a bug, reported
-// in one line with exit 3. An interrupted sweep (SIGINT, SIGTERM) exits 130.
+// in one line with exit 3. An interrupted sweep or minimize / maximize / calibrate study
+// (SIGINT, SIGTERM) writes what it has and exits 130.
 #include "core/load.hpp"
 #include "core/outputs.hpp"
 #include "core/simulate.hpp"
@@ -20,6 +21,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -135,6 +137,11 @@ int optimize_command(const OptimizeArgs& a, bool threads_given) {
   if (!a.out.empty()) jumpsim::sweep::prepare_output(a.out, "");
   op::RunSettings settings;
   settings.threads = a.threads;
+  // minimize / maximize / calibrate stop at the first SIGINT or SIGTERM and still write their
+  // result, history and fitted model: the best point of each start so far. A zero crossing
+  // or trace (seconds) keeps the default: the signal ends it.
+  std::optional<jumpsim::sweep::InterruptHandler> interrupt;
+  if (study.goal != op::Goal::zero_crossing) settings.stop = &interrupt.emplace().flag();
   std::cerr << "jumpsim optimize: " << study.file << ": " << op::goal_name(study.goal) << std::endl;
   const auto t0 = std::chrono::steady_clock::now();
   nlohmann::json result = op::run_optimize_study(study, settings);
@@ -148,8 +155,10 @@ int optimize_command(const OptimizeArgs& a, bool threads_given) {
   std::string summary = figures;
   if (result.contains("roots")) summary += ", " + std::to_string(result["roots"].size()) + " roots/discontinuities";
   if (result.contains("message")) summary += "; " + result["message"].get<std::string>();
+  const bool interrupted = result.value("interrupted", false);
+  if (interrupted) summary = "interrupted: the best so far of each start is reported; " + summary;
   std::cerr << one_line("jumpsim optimize: " + summary) << "\n";
-  return 0;
+  return interrupted ? 130 : 0;
 }
 
 int merge_command(const std::string& out, const std::vector<std::string>& shards) {

@@ -61,6 +61,7 @@ json run_calibrate(const OptimizeStudy& study, const RunSettings& settings) {
   MinimizeSettings ms;
   ms.search = s;
   ms.threads = settings.threads;
+  ms.stop = settings.stop;
   const MinimizeReport rep = minimize(ms, problem);
 
   std::vector<std::string> columns;
@@ -70,6 +71,7 @@ json run_calibrate(const OptimizeStudy& study, const RunSettings& settings) {
   json out = {{"algorithm", algorithm_name(s.algorithm)}, {"evaluations", rep.evaluations},
               {"simulations", rep.evaluations * static_cast<long>(c.cases.size())}, {"failed_evaluations", rep.failures},
               {"history", study.csv}, {"starts", starts_json(s, rep)}};
+  if (rep.interrupted) out["interrupted"] = true;
   if (s.local_algorithm) out["local_algorithm"] = algorithm_name(*s.local_algorithm);
   json cases = json::array();
   for (const Case& k : c.cases) {

@@ -57,6 +57,7 @@ json run_design(const OptimizeStudy& study, const RunSettings& settings) {
   ms.search = s;
   ms.constraints = static_cast<unsigned>(m.constraints.size());
   ms.threads = settings.threads;
+  ms.stop = settings.stop;
   const MinimizeReport rep = minimize(ms, problem);
 
   std::vector<std::string> columns;
@@ -69,6 +70,7 @@ json run_design(const OptimizeStudy& study, const RunSettings& settings) {
               {"evaluations", rep.evaluations},
               {"failed_evaluations", rep.failures},
               {"history", study.csv}};
+  if (rep.interrupted) out["interrupted"] = true;
   if (s.local_algorithm) out["local_algorithm"] = algorithm_name(*s.local_algorithm);
   json constraints = json::array();
   for (const Constraint& c : m.constraints) constraints.push_back(c.text);

@@ -8,11 +8,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include <atomic>
+
 namespace jumpsim::optim {
 
 struct RunSettings {
   int threads = 0;  // 0: OpenMP's default
   sweep::SimulateFn simulate = sweep::simulate_point;
+  const std::atomic<bool>* stop = nullptr;  // minimize / maximize / calibrate: stop, keep the best so far
 };
 
 nlohmann::json run_zero_crossing(const OptimizeStudy& study, const RunSettings& settings);

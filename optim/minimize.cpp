@@ -6,6 +6,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cmath>
 #include <exception>
 #include <random>
 
@@ -131,6 +132,10 @@ StartReport run_start(const MinimizeSettings& settings, const Problem& problem, 
         }
         rec.objective_seen = f;
         history.push_back(std::move(rec));
+        if (settings.stop && settings.stop->load() && stop_reason.empty()) {
+          stop_reason = "interrupted";
+          opt.stop_now();
+        }
         return f;
       },
       settings.constraints, s.constraint_tol);
@@ -154,6 +159,15 @@ MinimizeReport minimize(const MinimizeSettings& settings, const Problem& problem
 #pragma omp parallel for schedule(dynamic) num_threads(team) if (count > 1 && team > 1)
   for (std::int64_t i = 0; i < count; ++i) {
     const auto k = static_cast<std::size_t>(i);
+    if (settings.stop && settings.stop->load()) {  // interrupted before this start began
+      StartReport& r = reports[k];
+      r.start = static_cast<std::uint64_t>(i);
+      r.x0 = r.x = start_point(settings.search, r.start);
+      r.objective = NAN;
+      r.code = NLOPT_FORCED_STOP;
+      r.result = "not run: interrupted";
+      continue;
+    }
     try {
       reports[k] = run_start(settings, problem, static_cast<std::uint64_t>(i), histories[k]);
     } catch (...) {
@@ -165,6 +179,7 @@ MinimizeReport minimize(const MinimizeSettings& settings, const Problem& problem
 
   MinimizeReport out;
   out.starts = std::move(reports);
+  out.interrupted = settings.stop && settings.stop->load();
   for (std::size_t k = 0; k < out.starts.size(); ++k) {
     const StartReport& r = out.starts[k];
     out.evaluations += r.evaluations;

@@ -7,6 +7,7 @@
 #include "nlopt_checked.hpp"
 #include "study.hpp"
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -50,12 +51,15 @@ struct MinimizeReport {
   std::vector<Record> history;  // start by start, in evaluation order
   int best = -1;                // index into starts: feasible, lowest objective (ties: first start)
   long evaluations = 0, failures = 0;
+  bool interrupted = false;     // stopped by `stop`: the starts report their best so far
 };
 
 struct MinimizeSettings {
   SearchSpec search;
   unsigned constraints = 0;
   int threads = 0;  // 0: OpenMP's default
+  // Set (by a signal handler) to stop every start at its next evaluation, keeping the best so far.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 // Start 0 is the parameters' start values; start i > 0 draws each parameter uniformly in

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+
 #include <cmath>
 #include <stdexcept>
 
@@ -55,6 +57,41 @@ TEST(OptimMinimize, FindsTheKnownConstrainedOptimum) {
     EXPECT_GT(b.code, 0) << algorithm << ": " << b.result;
     EXPECT_EQ(r.history.size(), static_cast<std::size_t>(b.evaluations));
   }
+}
+
+TEST(OptimMinimize, AStopKeepsTheBestSoFarAndSkipsStartsNotBegun) {
+  // The flag is raised during start 0's fifth evaluation (as a signal handler would): start 0
+  // ends after it with its best point so far, starts 1 and 2 never begin.
+  std::atomic<bool> stop{false};
+  std::atomic<int> calls{0};
+  MinimizeSettings ms;
+  ms.search = box({{-5, 5}, {-5, 5}}, "LN_BOBYQA", 3);
+  ms.search.stop.maxeval = 200;
+  ms.threads = 1;
+  ms.stop = &stop;
+  const Problem p = [&](const std::vector<double>& x) {
+    if (++calls == 5) stop = true;
+    Evaluation e;
+    e.objective = (x[0] - 1) * (x[0] - 1) + (x[1] + 2) * (x[1] + 2);
+    return e;
+  };
+  const MinimizeReport r = minimize(ms, p);
+  EXPECT_TRUE(r.interrupted);
+  EXPECT_EQ(calls.load(), 5);
+  ASSERT_EQ(r.starts.size(), 3u);
+  EXPECT_EQ(r.starts[0].evaluations, 5);
+  EXPECT_EQ(r.starts[0].code, NLOPT_FORCED_STOP);
+  EXPECT_NE(r.starts[0].result.find("interrupted"), std::string::npos) << r.starts[0].result;
+  double best = HUGE_VAL;
+  for (const Record& rec : r.history) best = std::min(best, rec.evaluation.objective);
+  EXPECT_EQ(r.starts[0].objective, best);
+  for (int k : {1, 2}) {
+    EXPECT_EQ(r.starts[k].evaluations, 0);
+    EXPECT_EQ(r.starts[k].result, "not run: interrupted");
+    EXPECT_TRUE(std::isnan(r.starts[k].objective));
+  }
+  EXPECT_EQ(r.best, 0);
+  EXPECT_EQ(r.evaluations, 5);
 }
 
 TEST(OptimMinimize, UnconstrainedOptimumOnABound) {
