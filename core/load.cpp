@@ -564,6 +564,8 @@ class ModelBuilder {
       r.fail("max_steps", "must be a whole number of steps up to 1e12, got " + json(max_steps).dump());
     s.max_steps = static_cast<long>(max_steps);
     s.projection_tol = r.positive("projection_tol", s.projection_tol);
+    s.nonlinear_convergence_coefficient =
+        r.positive("nonlinear_convergence_coefficient", s.nonlinear_convergence_coefficient);
     r.finish();
   }
 

@@ -138,9 +138,20 @@ enum class IntegrationMethod { adams, bdf };
 
 struct SolverSettings {
   IntegrationMethod method = IntegrationMethod::adams;
-  double rtol = 2e-10;  // drift ~ rtol x |position| (~1 m in flight) stays < 1e-9 m
-  double atol_position = 1e-10;  // m and rad
+  // The accuracy that matters is absolute: a position error of 1e-10 m means the same on a
+  // 5 cm leg in stance as on a body 1 m down the flight, and an angle of 2 rad is no reason to
+  // resolve it 20 times more coarsely than one of 0.1 rad. So the error is controlled by the
+  // absolute tolerances and rtol is only a floor far below them. On the prototype this gives
+  // omega_final to ~3e-9 rad/s in ~130 right-hand sides, where rtol 2e-10 (which let the angles
+  // drift at 4e-10) reached 6e-7 in 226.
+  double rtol = 1e-12;
+  double atol_position = 3e-11;  // m and rad
   double atol_velocity = 1e-8;   // m/s and rad/s
+  // CVODE's safety factor on the corrector's convergence test (CVodeSetNonlinConvCoef; its own
+  // default is 0.1). At 1 the fixed-point corrector stops once its change is within the local
+  // error tolerance, which is nearly always after one iteration, so an Adams step costs one
+  // right-hand side instead of two; the local error test still guards every step.
+  double nonlinear_convergence_coefficient = 1.0;
   double t_max = 2.0;            // s, simulated time limit
   double max_step = 0.0;         // s, 0 = no limit
   long max_steps = 200000;       // CVODE steps in one phase

@@ -147,6 +147,7 @@ void configure(Integrator& I, const Model& m, double scale) {
   check(CVodeSetMaxNumSteps(I.mem, s.max_steps), "CVodeSetMaxNumSteps");
   check(CVodeSetMaxStep(I.mem, s.max_step), "CVodeSetMaxStep");
   check(CVodeSetStopTime(I.mem, s.t_max), "CVodeSetStopTime");
+  check(CVodeSetNonlinConvCoef(I.mem, s.nonlinear_convergence_coefficient), "CVodeSetNonlinConvCoef");
 }
 
 const char* phase_name(const Mode& mode, bool rigid) {

@@ -175,6 +175,7 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"/epj/natural_length", 0.0, "must be positive"}, Case{"/ground/mu", 0.0, "must be positive"},
                       Case{"/epj/damping", -1.0, "must not be negative"}, Case{"/gravity", -9.81, "must not be negative"},
                       Case{"/solver/rtol", 0.0, "must be positive"}, Case{"/outputs/trajectory_step", -0.001, "must be positive"},
+                      Case{"/solver/nonlinear_convergence_coefficient", 0.0, "must be positive"},
                       // max_steps is cast to a long: it must be a whole number in range
                       Case{"/solver/max_steps", 0.5, "whole number"}, Case{"/solver/max_steps", 1e300, "whole number"}));
 

@@ -753,19 +753,18 @@ bool check_flight_momentum(const Model& m, const Trajectory& tr, double tol, ::t
 
 // To relative 1e-9 of the terms, which needs the integration that accurate: the integrator
 // does not conserve the (quadratic) angular momentum; through the integrated flight it drifts
-// by ~5e-9 at the prototype's own tolerances (Adams, rtol 2e-10; ~3e-8 with BDF at 1e-8)
-// and by ~1e-11 at tolerance_scale = 1e-3. Linear momentum is kept to round-off either way.
+// by ~7e-10 at the prototype's own tolerances (Adams, atol 3e-11 m / 1e-8 m/s; ~3e-8 with BDF
+// at 1e-8) and by less at tolerance_scale = 1e-3. Linear momentum is kept to round-off either way.
 TEST_P(Prototype, FlightConservesMomentum) {
   const PrototypeRun& tight = prototype_run(GetParam(), 1e-3);
   SCOPED_TRACE(describe());
   if (!check_flight_momentum(*tight.model, tight.out.trajectory, 1e-9, *this)) GTEST_SKIP() << "no flight phase: " << describe();
 }
 
-// At the model's own tolerances: a loose bound, to catch momentum leaking by more than the
-// integration error (100 x rtol).
+// At the model's own tolerances, the same 1e-9: the defaults are chosen to hold it.
 TEST_P(Prototype, FlightConservesMomentumAtTheModelTolerances) {
   SCOPED_TRACE(describe());
-  if (!check_flight_momentum(model(), trajectory(), 100 * model().solver.rtol, *this))
+  if (!check_flight_momentum(model(), trajectory(), 1e-9, *this))
     GTEST_SKIP() << "no flight phase: " << describe();
 }
 
