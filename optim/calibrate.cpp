@@ -28,6 +28,22 @@ std::string target_column(const OptimizeStudy& study, const Target& t) {
   return study.calibrate.cases.size() > 1 ? study.calibrate.cases[t.case_index].name + "." + t.output->name : std::string(t.output->name);
 }
 
+// Each target's output in one evaluation's case results, its residual and weighted square
+// (NaN where the case was not simulated).
+struct TargetFit {
+  double value, residual, weighted_square;
+};
+std::vector<TargetFit> fit_targets(const CalibrateSpec& c, const std::vector<sweep::PointResult>& results) {
+  std::vector<TargetFit> fits;
+  for (const Target& t : c.targets) {
+    const sweep::PointResult& r = results[t.case_index];
+    const double y = r.simulated ? t.output->get(r.result) : NAN;
+    const double res = target_residual(t, y);
+    fits.push_back({y, res, t.weight * res * res});
+  }
+  return fits;
+}
+
 }  // namespace
 
 json run_calibrate(const OptimizeStudy& study, const RunSettings& settings) {
@@ -49,12 +65,9 @@ json run_calibrate(const OptimizeStudy& study, const RunSettings& settings) {
         e.message = "case " + c.cases[k].name + ": " + results[k].message;
         break;
       }
-    for (const Target& t : c.targets) {
-      const sweep::PointResult& r = results[t.case_index];
-      const double y = r.simulated ? t.output->get(r.result) : NAN;
-      const double res = target_residual(t, y);
-      e.outputs.push_back(y);
-      e.objective += t.weight * res * res;
+    for (const TargetFit& f : fit_targets(c, results)) {
+      e.outputs.push_back(f.value);
+      e.objective += f.weighted_square;
     }
     return e;
   };
@@ -91,16 +104,16 @@ json run_calibrate(const OptimizeStudy& study, const RunSettings& settings) {
   out["simulations"] = out["simulations"].get<long>() + static_cast<long>(c.cases.size());
   json residuals = json::array();
   double objective = 0;
-  for (const Target& t : c.targets) {
-    const sweep::PointResult& r = results[t.case_index];
-    const double y = r.simulated ? t.output->get(r.result) : NAN;
-    const double res = target_residual(t, y);
-    objective += t.weight * res * res;
+  const std::vector<TargetFit> fits = fit_targets(c, results);
+  for (std::size_t i = 0; i < c.targets.size(); ++i) {
+    const Target& t = c.targets[i];
+    const TargetFit& f = fits[i];
+    auto number_or_null = [](double x) { return std::isfinite(x) ? json(x) : json(nullptr); };
+    objective += f.weighted_square;
     residuals.push_back({{"case", c.cases[t.case_index].name}, {"output", t.output->name}, {"target", t.value},
-                         {"side", t.side == TargetSide::equal ? "value" : t.side == TargetSide::at_least ? "min" : "max"},
-                         {"value", std::isfinite(y) ? json(y) : json(nullptr)}, {"residual", std::isfinite(res) ? json(res) : json(nullptr)},
-                         {"weight", t.weight}, {"weighted_square", std::isfinite(res) ? json(t.weight * res * res) : json(nullptr)},
-                         {"status", r.status}});
+                         {"side", target_side_key(t.side)}, {"value", number_or_null(f.value)},
+                         {"residual", number_or_null(f.residual)}, {"weight", t.weight},
+                         {"weighted_square", number_or_null(f.weighted_square)}, {"status", results[t.case_index].status}});
   }
   json statuses = json::object();
   for (std::size_t k = 0; k < results.size(); ++k) statuses[c.cases[k].name] = results[k].status;

@@ -22,6 +22,15 @@ const char* goal_name(Goal g) {
   return "?";
 }
 
+const char* target_side_key(TargetSide side) {
+  switch (side) {
+    case TargetSide::equal: return "value";
+    case TargetSide::at_least: return "min";
+    case TargetSide::at_most: return "max";
+  }
+  return "?";
+}
+
 double target_residual(const Target& t, double output) {
   const double r = output - t.value;
   switch (t.side) {
@@ -371,11 +380,11 @@ class StudyBuilder {
         if (c.cases.size() > 1) tr.fail("", "with several cases, say which one: \"case\"");
       }
       t.output = read_output_name(tr, "output");
-      const int given = tr.has("value") + tr.has("min") + tr.has("max");
+      int given = 0;
+      for (TargetSide side : {TargetSide::equal, TargetSide::at_least, TargetSide::at_most})
+        if (tr.has(target_side_key(side))) t.side = side, ++given;
       if (given != 1) tr.fail("", "give exactly one of \"value\", \"min\" and \"max\"");
-      if (tr.has("min")) t.side = TargetSide::at_least, t.value = tr.number("min");
-      else if (tr.has("max")) t.side = TargetSide::at_most, t.value = tr.number("max");
-      else t.value = tr.number("value");
+      t.value = tr.number(target_side_key(t.side));
       t.weight = tr.number("weight", 1);
       if (!(t.weight > 0)) tr.fail("weight", "must be > 0");
       tr.finish();

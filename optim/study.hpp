@@ -105,6 +105,8 @@ struct Case {
 // "value": the output should equal it; "min" / "max": a one-sided target, free on its side of
 // the bound (a sign the paper states without a number, e.g. a backward flip at high stiffness).
 enum class TargetSide { equal, at_least, at_most };
+// The study's key for each side ("value", "min", "max"), as the result's residual table says it.
+const char* target_side_key(TargetSide side);
 
 struct Target {
   std::size_t case_index = 0;
