@@ -139,7 +139,16 @@ StartReport run_start(const MinimizeSettings& settings, const Problem& problem, 
         return f;
       },
       settings.constraints, s.constraint_tol);
-  const Outcome o = opt.optimize(rep.x0);
+  Outcome o = opt.optimize(rep.x0);
+  // Restart from the best point while the last round converged (a positive code other than
+  // hitting maxeval or maxtime) and improved on the one before.
+  double before = HUGE_VAL;
+  while (rep.restarts < s.restarts && have_best && rep.feasible && rep.objective < before && stop_reason.empty() &&
+         o.code > 0 && o.code != NLOPT_MAXEVAL_REACHED && o.code != NLOPT_MAXTIME_REACHED && o.code != NLOPT_STOPVAL_REACHED) {
+    before = rep.objective;
+    ++rep.restarts;
+    o = opt.optimize(rep.x);
+  }
   rep.code = o.code;
   rep.result = result_words(o.code);
   if (o.code == NLOPT_FORCED_STOP && !stop_reason.empty()) rep.result += ": " + stop_reason;

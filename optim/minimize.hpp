@@ -42,6 +42,7 @@ struct StartReport {
   double max_violation = 0;    // largest g_i there (<= constraint_tol: feasible)
   bool feasible = false;
   int evaluations = 0, failures = 0;
+  int restarts = 0;            // rounds after the first that were run (SearchSpec::restarts)
   nlopt_result code = NLOPT_FAILURE;
   std::string result;          // the code in words, with the reason for a forced stop
 };

@@ -65,6 +65,7 @@ json starts_json(const SearchSpec& s, const MinimizeReport& r, double sense) {
                    {"max_violation", number(st.max_violation)},
                    {"evaluations", st.evaluations},
                    {"failures", st.failures},
+                   {"restarts", st.restarts},
                    {"nlopt_code", result_code_name(st.code)},
                    {"nlopt_result", st.result}});
   return out;

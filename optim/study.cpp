@@ -267,6 +267,7 @@ class StudyBuilder {
       s.start_spread = r.number("start_spread");
       if (!(s.start_spread > 0 && s.start_spread <= 1)) r.fail("start_spread", "must be in (0, 1], got " + json(s.start_spread).dump());
     }
+    s.restarts = static_cast<int>(r.whole("restarts", 0, 0, 1000));
     read_stop(r);
     s.constraint_tol = r.number("constraint_tol", 1e-8);
     if (s.constraint_tol < 0) r.fail("constraint_tol", "must not be negative");

@@ -22,7 +22,7 @@
 //   (default results/<stem>.model.json).
 // Search keys: "algorithm" (default LN_COBYLA with constraints, else LN_BOBYQA),
 //   "local_algorithm" (for AUGLAG and MLSL, default LN_BOBYQA), "starts" (default 1), "seed"
-//   (default 0), "stop": { "maxeval" (per start, default 200), "maxtime", "xtol_rel"
+//   (default 0), "start_spread", "restarts" (default 0), "stop": { "maxeval" (per start, default 200), "maxtime", "xtol_rel"
 //   (default 1e-4), "xtol_abs" (a number or one per parameter), "ftol_rel", "ftol_abs",
 //   "stopval" }, "constraint_tol" (default 1e-8), "failures": { "penalty",
 //   "max_consecutive" (default 10) }; the history of every evaluation goes to output.csv
@@ -87,7 +87,11 @@ struct SearchSpec {
   // in a box of s x the bounds' width centred on start 0's point (clipped to the bounds): a
   // local multi-start around a start that is known to work.
   double start_spread = 0;
-  StopCriteria stop;
+  // A local search that has converged is started again from its best point, with a fresh
+  // initial step, up to `restarts` times while that improves the objective: Nelder-Mead's
+  // simplex collapses early in many dimensions, and a restart is the standard remedy.
+  int restarts = 0;
+  StopCriteria stop;  // per round (the first and each restart)
   double constraint_tol = 1e-8;
   FailurePolicy failures;
 };

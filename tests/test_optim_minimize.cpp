@@ -2,6 +2,7 @@
 // constrained optimum, multi-start and thread independence, failures, exceptions.
 #include "optim/minimize.hpp"
 #include "optim/nlopt_checked.hpp"
+#include "core/outputs.hpp"
 
 #include <gtest/gtest.h>
 
@@ -187,6 +188,51 @@ TEST(OptimMinimize, StartSpreadDrawsAroundStartZeroInsideTheBounds) {
   EXPECT_LT(lowest, 0.01);   // the whole clipped box is used
   EXPECT_GT(highest, 0.14);
   EXPECT_EQ(start_point(s, 7), start_point(s, 7));
+}
+
+// Rosenbrock's valley in 16 dimensions: Nelder-Mead's simplex collapses on its way down the
+// curved valley and stops (xtol) far from the minimum at (1, ..., 1), f = 0.
+Evaluation rosenbrock(const std::vector<double>& x) {
+  Evaluation e;
+  e.objective = 0;
+  for (std::size_t i = 0; i + 1 < x.size(); ++i) e.objective += 100 * std::pow(x[i + 1] - x[i] * x[i], 2) + std::pow(1 - x[i], 2);
+  e.outputs = {e.objective};
+  return e;
+}
+
+TEST(OptimMinimize, RestartsFromTheBestPointGoFurtherAndStopWhenNothingImproves) {
+  MinimizeSettings ms;
+  ms.search = box(std::vector<std::pair<double, double>>(16, {-2.0, 2.0}), "LN_NELDERMEAD");
+  for (Parameter& p : ms.search.parameters) p.start = -1.2;
+  ms.search.stop.xtol_rel = 1e-3;
+  ms.search.stop.maxeval = 20000;
+  const MinimizeReport once = minimize(ms, rosenbrock);
+  ms.search.restarts = 50;
+  const MinimizeReport restarted = minimize(ms, rosenbrock);
+  const StartReport &a = once.starts[0], &b = restarted.starts[0];
+  EXPECT_EQ(a.restarts, 0);
+  EXPECT_GT(a.objective, 1e-3) << "the single round should stall: the test needs a problem where it does";
+  EXPECT_GT(b.restarts, 0);
+  EXPECT_LT(b.restarts, 50) << "restarts go on only while they improve";
+  EXPECT_LT(b.objective, 1e-3 * a.objective);
+  EXPECT_GT(b.evaluations, a.evaluations);
+  EXPECT_EQ(restarted.history.size(), static_cast<std::size_t>(b.evaluations));
+  for (std::size_t i = 0; i < restarted.history.size(); ++i) ASSERT_EQ(restarted.history[i].index, static_cast<int>(i));
+  for (double xi : b.x) EXPECT_NEAR(xi, 1.0, 1e-2);
+  RecordProperty("objective_once", format_number(a.objective));
+  RecordProperty("objective_restarted", format_number(b.objective));
+  RecordProperty("restarts", b.restarts);
+}
+
+TEST(OptimMinimize, NoRestartAfterARoundThatRanOutOfEvaluations) {
+  MinimizeSettings ms;
+  ms.search = box(std::vector<std::pair<double, double>>(8, {-2.0, 2.0}), "LN_NELDERMEAD");
+  ms.search.stop.maxeval = 100;
+  ms.search.restarts = 5;
+  const MinimizeReport r = minimize(ms, rosenbrock);
+  EXPECT_EQ(r.starts[0].code, NLOPT_MAXEVAL_REACHED);
+  EXPECT_EQ(r.starts[0].restarts, 0);
+  EXPECT_EQ(r.starts[0].evaluations, 100);
 }
 
 TEST(OptimMinimize, FailedPointsArePenalisedAndAvoided) {

@@ -162,6 +162,8 @@ TEST(OptimStudy, BadBlocksNameTheirPointer) {
   expect_error(with_block(m, "/start_spread", 0), "/optimize/start_spread", "must be in (0, 1]");
   expect_error(with_block(m, "/start_spread", 1.5), "/optimize/start_spread", "must be in (0, 1]");
   expect_error(with_block(m, "/start_spread", "wide"), "/optimize/start_spread", "expected a number");
+  expect_error(with_block(m, "/restarts", -1), "/optimize/restarts", "a whole number from 0");
+  expect_error(with_block(m, "/restarts", 2.5), "/optimize/restarts", "a whole number from 0");
   expect_error(with_block(m, "/stop", {{"maxevals", 3}}), "/optimize/stop/maxevals", "unknown key");
   expect_error(with_block(m, "/stop", {{"xtol_abs", {1, 2}}}), "/optimize/stop/xtol_abs", "one number per parameter");
   expect_error(with_block(m, "/failures", {{"max_consecutive", 0}}), "/optimize/failures/max_consecutive", "a whole number from 1");
