@@ -18,12 +18,13 @@ namespace jumpsim {
 // an ODE solver with root finding is all that is needed, and CVODE has both the
 // high-order Adams method and a BDF with projection. Adams (default): the system is not
 // stiff (the fastest mode, the EPJ spring on the module, has a period of milliseconds
-// against steps of ~0.1 ms) and orders up to 12 reach rtol 1e-9 in ~150 steps for a whole
-// jump; the constraint drift it leaves (< 1e-9 m at the default tolerances, checked in
-// the tests) is removed by a mass-metric projection at every event. BDF (solver.method =
-// "bdf"): for stiff models, with CVodeSetProjFn pulling the state back onto the manifold
-// after every step. Either way the corrector is a fixed-point iteration: no Jacobian and
-// no linear algebra beyond our own constraint solve.
+// against steps of ~0.1 ms) and orders 5 to 6 reach 3e-11 m in ~130 steps for a whole jump;
+// the constraint drift it leaves (< 1e-9 m at the default tolerances, checked in the tests)
+// is removed by a mass-metric projection at every event. BDF (solver.method = "bdf"): for
+// stiff models, with CVodeSetProjFn pulling the state back onto the manifold after every
+// step. Either way the corrector is a fixed-point iteration (one right-hand side a step at
+// the default convergence coefficient): no Jacobian and no linear algebra beyond our own
+// constraint solve.
 struct Integrator {
   SUNContext ctx = nullptr;
   void* mem = nullptr;
