@@ -825,9 +825,16 @@ INSTANTIATE_TEST_SUITE_P(Variants, Prototype,
 // integrated (~0.6 s, thousands of steps), long enough for Adams to drift off the constraints
 // without the drift control of integrate_phase (1.2e-7 m before it).
 TEST(Simulate, NoRelockFlightStaysOnTheConstraints) {
-  json doc = test::prototype_document();
-  doc["epj"]["stiffness"] = 2.0 * doc["epj"]["stiffness"].get<double>();
-  const Result r = simulate(model_from(doc));
+  // The first of these stiffnesses at which the prototype's EPJ stays open to the landing
+  // (higher ones may slip instead: which depends on the calibration).
+  const json base = test::prototype_document();
+  Result r;
+  for (double factor : {1.4, 1.6, 1.8, 2.0, 2.5, 3.0}) {
+    json doc = base;
+    doc["epj"]["stiffness"] = factor * base["epj"]["stiffness"].get<double>();
+    r = simulate(model_from(doc));
+    if (r.status == Status::no_relock) break;
+  }
   ASSERT_EQ(r.status, Status::no_relock) << r.message;
   ASSERT_GT(r.t_land - r.t_takeoff, 0.3);
   EXPECT_LT(r.max_constraint_residual, 1e-9);
