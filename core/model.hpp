@@ -141,9 +141,11 @@ struct SolverSettings {
   // The accuracy that matters is absolute: a position error of 1e-10 m means the same on a
   // 5 cm leg in stance as on a body 1 m down the flight, and an angle of 2 rad is no reason to
   // resolve it 20 times more coarsely than one of 0.1 rad. So the error is controlled by the
-  // absolute tolerances and rtol is only a floor far below them. On the prototype this gives
-  // omega_final to ~3e-9 rad/s in ~130 right-hand sides, where rtol 2e-10 (which let the angles
-  // drift at 4e-10) reached 6e-7 in 226.
+  // absolute tolerances and rtol is only a floor far below them. Over 5 variants of the
+  // calibrated prototype (EPJ at 500..2000 N/m, and without) omega_final is within 4.5e-7 rad/s
+  // of a 1e-4-scale run in 146 right-hand sides on average; rtol 2e-10 with atol 1e-10 m (which
+  // let the angles drift at 4e-10) and the convergence coefficient 0.1 took 217 and were off by
+  // 1.9e-6. (On the previous fit: 3e-9 in 127 against 7e-7 in 214.)
   double rtol = 1e-12;
   double atol_position = 3e-11;  // m and rad
   double atol_velocity = 1e-8;   // m/s and rad/s

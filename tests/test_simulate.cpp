@@ -753,7 +753,7 @@ bool check_flight_momentum(const Model& m, const Trajectory& tr, double tol, ::t
 
 // To relative 1e-9 of the terms, which needs the integration that accurate: the integrator
 // does not conserve the (quadratic) angular momentum; through the integrated flight it drifts
-// by ~7e-10 at the prototype's own tolerances (Adams, atol 3e-11 m / 1e-8 m/s; ~3e-8 with BDF
+// by 3e-10 to 6e-10 at the prototype's own tolerances (Adams, atol 3e-11 m / 1e-8 m/s; ~3e-8 with BDF
 // at 1e-8) and by less at tolerance_scale = 1e-3. Linear momentum is kept to round-off either way.
 TEST_P(Prototype, FlightConservesMomentum) {
   const PrototypeRun& tight = prototype_run(GetParam(), 1e-3);
