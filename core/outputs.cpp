@@ -26,9 +26,7 @@ std::string format_number(double x) {
   return std::string(buf, res.ptr);
 }
 
-namespace {
 nlohmann::json number_or_null(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
-}  // namespace
 
 nlohmann::json result_to_json(const Model& m, const Result& r) {
   using nlohmann::json;

@@ -47,6 +47,9 @@ struct Result {
   long rhs_evaluations = 0, steps = 0;
 };
 
+// A number as JSON, or null where it is not finite (JSON has no NaN or infinity).
+nlohmann::json number_or_null(double x);
+
 nlohmann::json result_to_json(const Model& model, const Result& r);
 void print_summary(std::ostream& out, const Model& model, const Result& r);
 

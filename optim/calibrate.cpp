@@ -108,7 +108,6 @@ json run_calibrate(const OptimizeStudy& study, const RunSettings& settings) {
   for (std::size_t i = 0; i < c.targets.size(); ++i) {
     const Target& t = c.targets[i];
     const TargetFit& f = fits[i];
-    auto number_or_null = [](double x) { return std::isfinite(x) ? json(x) : json(nullptr); };
     objective += f.weighted_square;
     residuals.push_back({{"case", c.cases[t.case_index].name}, {"output", t.output->name}, {"target", t.value},
                          {"side", target_side_key(t.side)}, {"value", number_or_null(f.value)},
@@ -121,7 +120,7 @@ json run_calibrate(const OptimizeStudy& study, const RunSettings& settings) {
   for (std::size_t i = 0; i < best.x.size(); ++i) fitted_model[json::json_pointer(s.parameters[i].param)] = best.x[i];
   write_file(study.fitted_model, fitted_model.dump(2) + "\n");
   out["fitted"] = parameters_json(s, best.x);
-  out["objective"] = std::isfinite(objective) ? json(objective) : json(nullptr);
+  out["objective"] = number_or_null(objective);
   out["residuals"] = residuals;
   out["case_status"] = statuses;
   out["best_start"] = best.start;

@@ -90,7 +90,7 @@ json run_design(const OptimizeStudy& study, const RunSettings& settings) {
   json checks = json::array();
   for (const Constraint& c : m.constraints) {
     const double v = r.simulated ? c.output->get(r.result) : NAN;
-    checks.push_back({{"constraint", c.text}, {"value", std::isfinite(v) ? json(v) : json(nullptr)},
+    checks.push_back({{"constraint", c.text}, {"value", number_or_null(v)},
                       {"satisfied", std::isfinite(v) && (c.is_max ? v <= c.bound + s.constraint_tol : v >= c.bound - s.constraint_tol)}});
   }
   b["constraints"] = checks;

@@ -53,6 +53,12 @@ bool better(bool feasible, double f, double v, const StartReport& best, bool hav
   return feasible ? f < best.objective : v < best.max_violation;
 }
 
+// The search stopped because it converged, not because it ran out of evaluations or time,
+// reached stopval, or was stopped.
+bool converged(nlopt_result code) {
+  return code == NLOPT_SUCCESS || code == NLOPT_FTOL_REACHED || code == NLOPT_XTOL_REACHED;
+}
+
 StartReport run_start(const MinimizeSettings& settings, const Problem& problem, std::uint64_t start, std::vector<Record>& history) {
   const SearchSpec& s = settings.search;
   const unsigned n = static_cast<unsigned>(s.parameters.size());
@@ -140,11 +146,10 @@ StartReport run_start(const MinimizeSettings& settings, const Problem& problem, 
       },
       settings.constraints, s.constraint_tol);
   Outcome o = opt.optimize(rep.x0);
-  // Restart from the best point while the last round converged (a positive code other than
-  // hitting maxeval or maxtime) and improved on the one before.
+  // Restart from the best point while the last round converged and improved on the one before.
   double before = HUGE_VAL;
-  while (rep.restarts < s.restarts && have_best && rep.feasible && rep.objective < before && stop_reason.empty() &&
-         o.code > 0 && o.code != NLOPT_MAXEVAL_REACHED && o.code != NLOPT_MAXTIME_REACHED && o.code != NLOPT_STOPVAL_REACHED) {
+  while (rep.restarts < s.restarts && converged(o.code) && have_best && rep.feasible && rep.objective < before &&
+         stop_reason.empty()) {
     before = rep.objective;
     ++rep.restarts;
     o = opt.optimize(rep.x);

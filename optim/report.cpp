@@ -13,12 +13,8 @@ namespace jumpsim::optim {
 
 using nlohmann::json;
 
-namespace {
-json number(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
-}  // namespace
-
 json sample_json(const Sample& s) {
-  json j = {{"value", s.x}, {"output", number(s.f)}, {"status", s.ok() ? "ok" : s.status}};
+  json j = {{"value", s.x}, {"output", number_or_null(s.f)}, {"status", s.ok() ? "ok" : s.status}};
   if (!s.ok() && s.status == "ok") j["status"] = "nan_output";
   if (!s.message.empty()) j["message"] = s.message;
   return j;
@@ -28,10 +24,10 @@ json root_json(const Root& r) {
   json j = {{"value", r.value},
             {"kind", root_kind_name(r.kind)},
             {"bracket", {r.bracket_lo, r.bracket_hi}},
-            {"output", number(r.output)},
+            {"output", number_or_null(r.output)},
             {"simulations", r.simulations},
-            {"refined_bracket", {number(r.refined_lo), number(r.refined_hi)}},
-            {"output_at_refined_bracket", {number(r.output_lo), number(r.output_hi)}}};
+            {"refined_bracket", {number_or_null(r.refined_lo), number_or_null(r.refined_hi)}},
+            {"output_at_refined_bracket", {number_or_null(r.output_lo), number_or_null(r.output_hi)}}};
   if (r.failed_simulations) j["failed_simulations"] = r.failed_simulations;
   if (r.failed_scan_points) j["failed_scan_points"] = r.failed_scan_points;
   if (!r.nlopt_result.empty()) j["nlopt_result"] = r.nlopt_result;
@@ -60,9 +56,9 @@ json starts_json(const SearchSpec& s, const MinimizeReport& r, double sense) {
     out.push_back({{"start", st.start},
                    {"from", parameters_json(s, st.x0)},
                    {"best", parameters_json(s, st.x)},
-                   {"objective", number(sense * st.objective)},
+                   {"objective", number_or_null(sense * st.objective)},
                    {"feasible", st.feasible},
-                   {"max_violation", number(st.max_violation)},
+                   {"max_violation", number_or_null(st.max_violation)},
                    {"evaluations", st.evaluations},
                    {"failures", st.failures},
                    {"restarts", st.restarts},

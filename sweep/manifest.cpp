@@ -1,6 +1,7 @@
 #include "manifest.hpp"
 
 #include "core/load.hpp"
+#include "core/outputs.hpp"
 #include "study.hpp"
 #include "jumpsim_commit.hpp"
 
@@ -28,7 +29,6 @@ std::string utc_now() {
 
 json manifest_json(const Manifest& m) {
   auto time_or_null = [](const std::string& s) { return s.empty() ? json(nullptr) : json(s); };
-  auto number_or_null = [](double x) { return std::isfinite(x) ? json(x) : json(nullptr); };
   return {
       {"study", m.study ? m.study->resolved : m.resolved},
       {"hash", m.hash},
