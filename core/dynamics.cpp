@@ -243,8 +243,12 @@ void apply_impulse(Workspace& ws, const Eigen::VectorXd& q, Eigen::VectorXd& v) 
   add_response(ws, ws.lambda.data(), 1.0, v.data());
 }
 
-int free_dof(const Workspace& ws, const Eigen::VectorXd& q, int rows) {
+int free_dof(Workspace& ws, const Eigen::VectorXd& q, int rows) {
   if (rows == 0) return ws.n;
+  if (rows == ws.layout.rows) {  // the usual case, independent rows: J M^-1 J^T factorises
+    evaluate_constraints(*ws.model, ws.mode, ws.layout, q, ws.v, ws.constraints);
+    if (factorize(ws)) return ws.n - rows;
+  }
   ConstraintEval ce;
   ce.J.resize(ws.layout.rows, ws.n);
   ce.c.resize(ws.layout.rows);

@@ -43,7 +43,9 @@ void project_tangent(Workspace& ws, Eigen::Ref<Eigen::VectorXd> x);
 // impulse per row, N s or N m s) to ws.lambda.
 void apply_impulse(Workspace& ws, const Eigen::VectorXd& q, Eigen::VectorXd& v);
 
-// Degrees of freedom left by the rows [0, rows) at q (rank-revealing; allocates).
-int free_dof(const Workspace& ws, const Eigen::VectorXd& q, int rows);
+// Degrees of freedom left by the rows [0, rows) at q. All rows of the mode, independent: from
+// the factorisation of the Schur complement (no allocation; overwrites ws.constraints);
+// otherwise rank-revealing (allocates).
+int free_dof(Workspace& ws, const Eigen::VectorXd& q, int rows);
 
 }  // namespace jumpsim

@@ -4,6 +4,7 @@
 #include "forces.hpp"
 #include "kinematics.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace jumpsim {
@@ -44,12 +45,11 @@ namespace {
 
 constexpr double kOff = 1.0;  // value of a guard that cannot fire in this mode
 
-double height(const Eigen::VectorXd& q, const BodyPoint& p) { return world_point(q, p.body, p.local).y(); }
 double height(const Rotations& R, const Eigen::VectorXd& q, const BodyPoint& p) {
   return q[3 * p.body + 1] + R.arm(p.body, p.local).y();
 }
 
-double distance_guard(double d, bool armed) { return armed ? d : (kArmDistance - d) * (d + kPenetration); }
+double distance_guard(double d, bool armed) { return armed ? d : d + kPenetration; }
 
 double stop_distance(const Model& m, const Eigen::VectorXd& q, int s) {
   const JointStop& st = m.stops[s];
@@ -112,43 +112,38 @@ void evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eigen:
   g[gt.apex] = h.airborne ? momentum(m, q, v).com_velocity.y() : kOff;
 }
 
-void rearm_guards(const Workspace& ws, HybridState& h, const Eigen::VectorXd& q) {
+namespace {
+
+// Calls visit(guard, distance) for every distance guard of the current mode.
+template <class Visit>
+void for_each_distance_guard(const Workspace& ws, const Eigen::VectorXd& q, Visit&& visit) {
   const Model& m = *ws.model;
   const GuardTable gt = guard_table(m);
-  h.armed.assign(gt.count, 1);
-  auto arm_if_clear = [&](int g, double d) { h.armed[g] = d >= kArmDistance; };
-  if (ws.mode.epj == EpjState::open) arm_if_clear(gt.epj, epj_opening(m, q));
+  const Rotations R(q);
+  if (ws.mode.epj == EpjState::open) visit(gt.epj, epj_opening(m, q));
   for (std::size_t k = 0; k < m.contacts.size(); ++k)
-    if (!ws.mode.contact_active[k]) arm_if_clear(gt.contact0 + static_cast<int>(k), height(q, m.contacts[k]));
+    if (!ws.mode.contact_active[k]) visit(gt.contact0 + static_cast<int>(k), height(R, q, m.contacts[k]));
   for (std::size_t s = 0; s < m.stops.size(); ++s)
-    if (ws.mode.stops[s] == StopState::free) arm_if_clear(gt.stop0 + static_cast<int>(s), stop_distance(m, q, static_cast<int>(s)));
-  if (!ws.mode.foot_pinned) arm_if_clear(gt.foot, height(q, m.foot.point));
+    if (ws.mode.stops[s] == StopState::free) visit(gt.stop0 + static_cast<int>(s), stop_distance(m, q, static_cast<int>(s)));
+  if (!ws.mode.foot_pinned) visit(gt.foot, height(R, q, m.foot.point));
 }
 
-bool is_arming(const Workspace& ws, const HybridState& h, int g, const Eigen::VectorXd& q) {
-  const Model& m = *ws.model;
-  const GuardTable gt = guard_table(m);
-  if (h.armed.empty() || h.armed[g] || g == gt.apex || g == gt.slip_forward || g == gt.slip_backward) return false;
-  double d = 0;
-  if (g == gt.epj) {
-    if (ws.mode.epj != EpjState::open) return false;
-    d = epj_opening(m, q);
-  } else if (g >= gt.contact0 && g < gt.stop0) {
-    if (ws.mode.contact_active[g - gt.contact0]) return false;
-    d = height(q, m.contacts[g - gt.contact0]);
-  } else if (g >= gt.stop0 && g < gt.foot) {
-    if (ws.mode.stops[g - gt.stop0] != StopState::free) return false;
-    d = stop_distance(m, q, g - gt.stop0);
-  } else if (g == gt.foot) {
-    if (ws.mode.foot_pinned) return false;
-    d = height(q, m.foot.point);
-  }
-  return d > 0;  // risen clear (the other way out of the band is a touch)
+}  // namespace
+
+void rearm_guards(const Workspace& ws, HybridState& h, const Eigen::VectorXd& q) {
+  h.armed.assign(guard_table(*ws.model).count, 1);
+  for_each_distance_guard(ws, q, [&](int g, double d) { h.armed[g] = d >= kArmDistance; });
 }
 
-bool is_observer(const Workspace& ws, const HybridState& h, int g, const Eigen::VectorXd& q) {
-  return g == guard_table(*ws.model).apex || is_arming(ws, h, g, q);
+void arm_risen_guards(const Workspace& ws, HybridState& h, const Eigen::VectorXd& q) {
+  // Guards that are not distance guards are always marked armed: all armed, nothing to do.
+  if (std::find(h.armed.begin(), h.armed.end(), 0) == h.armed.end()) return;
+  for_each_distance_guard(ws, q, [&](int g, double d) {
+    if (!h.armed[g] && d >= kArmDistance) h.armed[g] = 1;
+  });
 }
+
+bool is_observer(const Workspace& ws, int g) { return g == guard_table(*ws.model).apex; }
 
 namespace {
 
@@ -177,10 +172,6 @@ bool apply_reset(Workspace& ws, HybridState& h, int g, double t, const Eigen::Ve
   bool impact = false;
   if (g == gt.apex) {
     r.events.push_back({"apex", t});
-    return false;
-  }
-  if (is_arming(ws, h, g, q)) {
-    h.armed[g] = 1;
     return false;
   }
   if (g == gt.epj) {

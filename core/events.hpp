@@ -19,10 +19,13 @@
 // the distance exceeds kArmDistance. Right after a reset releases it the distance is zero
 // (a contact lifts off with zero velocity and its height grows like t^3), and integration
 // error of ~1e-10 would fake a touchdown at once. While disarmed its guard is
-// (kArmDistance - d)(d + kPenetration): strictly positive after the reset, it fires when
-// the point has risen clear (then the guard arms, with value kArmDistance > 0) or when it
-// comes back down below -kPenetration (a grazing return, treated as a touch). Armed, the
-// guard is d itself, so a real touchdown is found exactly at d = 0.
+// d + kPenetration: strictly positive after the reset, it fires only if the point comes
+// back down below -kPenetration (a grazing return, treated as a touch). Arming is not an
+// event: it is checked at the end of every integration step (arm_risen_guards), so it costs
+// no root search, and it leaves the guard's sign alone (d + kPenetration and d are both
+// positive there). Armed, the guard is d itself, so a real touchdown is found exactly at
+// d = 0. A point that rises clear and comes back within one step is caught by the
+// disarmed guard, kPenetration deep, and projected back onto the ground by the touch.
 #pragma once
 
 #include "mode.hpp"
@@ -69,9 +72,13 @@ void evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eigen:
 // disarms the others (after a reset, or at the start).
 void rearm_guards(const Workspace& ws, HybridState& h, const Eigen::VectorXd& q);
 
-// Guards that only observe: the apex, and a disarmed distance guard arming itself. They
-// change neither the mode nor the state, so integration carries on without a restart.
-bool is_observer(const Workspace& ws, const HybridState& h, int g, const Eigen::VectorXd& q);
+// Arms the disarmed distance guards whose distance has reached kArmDistance at q (the end of
+// an integration step); armed guards stay armed.
+void arm_risen_guards(const Workspace& ws, HybridState& h, const Eigen::VectorXd& q);
+
+// The guard that only observes: the apex. It changes neither the mode nor the state, so
+// integration carries on without a restart.
+bool is_observer(const Workspace& ws, int g);
 
 // Applies the reset of guard g at time t; returns true if it needs a plastic impact.
 // Appends the event to r.events. Observer guards (apex) only record.

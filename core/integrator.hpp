@@ -29,6 +29,7 @@ struct Integrator {
   SUNContext ctx = nullptr;
   void* mem = nullptr;
   N_Vector y = nullptr, atol = nullptr;
+  N_Vector interpolated = nullptr;  // the solution between step ends (trajectory samples)
   SUNNonlinearSolver nls = nullptr;
   bool initialized = false;
   std::vector<int> roots;
@@ -43,6 +44,7 @@ struct Integrator {
     if (mem) CVodeFree(&mem);
     if (nls) SUNNonlinSolFree(nls);
     if (y) N_VDestroy(y);
+    if (interpolated) N_VDestroy(interpolated);
     if (atol) N_VDestroy(atol);
     if (ctx) SUNContext_Free(&ctx);
   }

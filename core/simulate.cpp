@@ -100,7 +100,8 @@ void create_integrator(Workspace& ws, const Model& m) {
   check(SUNContext_Create(nullptr, &I.ctx), "SUNContext_Create");
   I.y = N_VNew_Serial(I.n, I.ctx);
   I.atol = N_VNew_Serial(I.n, I.ctx);
-  if (!I.y || !I.atol) throw std::runtime_error("N_VNew_Serial failed");
+  I.interpolated = N_VNew_Serial(I.n, I.ctx);
+  if (!I.y || !I.atol || !I.interpolated) throw std::runtime_error("N_VNew_Serial failed");
   use_fast_vector_ops(I.y);  // before CVodeInit and the nonlinear solver clone it
   use_fast_vector_ops(I.atol);
   N_VConst(0.0, I.y);
@@ -168,10 +169,11 @@ class Run {
   void track_height(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v);
   void record_takeoff(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v);
   void after_reset(double t, Eigen::VectorXd& q, Eigen::VectorXd& v, bool impact);
+  void sample_until(double t_end, bool inclusive);
   bool integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v);
   void ballistic_finish(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v);
   void finish(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v);
-  bool rigid(const Eigen::VectorXd& q) const { return free_dof(ws_, q, ws_.layout.internal_rows) == 3; }
+  bool rigid(const Eigen::VectorXd& q) { return free_dof(ws_, q, ws_.layout.internal_rows) == 3; }
 
   const Model& m_;
   Workspace& ws_;
@@ -180,7 +182,7 @@ class Run {
   Result r_;
   double e0_ = 0, com_y0_ = 0, com_x0_ = 0, pitch0_ = 0, max_com_y_ = -1e300;
   double next_sample_ = 0;
-  Eigen::VectorXd q0_;
+  Eigen::VectorXd q_sample_, v_sample_;  // interpolated states for the trajectory
 };
 
 void Run::sample(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v, bool is_rigid) {
@@ -251,67 +253,69 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
   const double t_max = m_.solver.t_max;
   // Adams leaves the constraints to drift between events; a long integrated flight (the EPJ
   // still open, no relock before landing) would drift past the 1e-9 m the results promise.
-  // So such a phase stops every kDriftCheck seconds and, once the drift passes kDriftLimit, is
-  // projected back onto the manifold and restarted. Stance phases end within tens of ms at
-  // a few 1e-10 m; BDF projects after every step.
+  // So such a phase checks the drift at the first step's end past every kDriftCheck seconds
+  // and, once it passes kDriftLimit, is projected back onto the manifold and restarted there.
+  // Stance phases end within tens of ms at a few 1e-10 m; BDF projects after every step.
   constexpr double kDriftCheck = 2e-3, kDriftLimit = 3e-10;  // s, m
   const bool watch_drift = m_.solver.method == IntegrationMethod::adams && h_.airborne;
   double next_drift_check = t + kDriftCheck;
+  // One step at a time (CV_ONE_STEP): at every step's end the disarmed guards are armed, the
+  // trajectory is sampled up to it (interpolated, as CV_NORMAL would) and the drift checked.
   for (;;) {
-    double tout = opt_.trajectory ? std::min(next_sample_, t_max) : t_max;
-    if (watch_drift) tout = std::min(tout, next_drift_check);
     double t_reached = t;
-    const int flag = CVode(I.mem, tout, I.y, &t_reached, CV_NORMAL);
-    long steps = 0, nfe = 0, nfe_ls = 0;
+    const int flag = CVode(I.mem, t_max, I.y, &t_reached, CV_ONE_STEP);
+    long steps = 0, nfe = 0;
     CVodeGetNumSteps(I.mem, &steps);
-    t = t_reached;
-    q = Eigen::Map<const Eigen::VectorXd>(y, ws_.n);
-    v = Eigen::Map<const Eigen::VectorXd>(y + ws_.n, ws_.n);
-    r_.energy_dissipated = y[2 * ws_.n];
     if (flag < 0) {
       h_.terminal = true;
       h_.status = Status::solver_failure;
-      h_.message = "CVode: " + flag_name(flag) + " at t = " + format_number(t) +
+      h_.message = "CVode: " + flag_name(flag) + " at t = " + format_number(t_reached) +
                    (I.last_error.empty() ? "" : " (" + I.last_error + ")");
       I.last_error.clear();
       r_.steps += steps;
       return false;
     }
     if (flag == CV_ROOT_RETURN) {
-      CVodeGetNumRhsEvals(I.mem, &nfe);
-
       check(CVodeGetRootInfo(I.mem, I.roots.data()), "CVodeGetRootInfo");
+      sample_until(t_reached, false);  // the rows before the event, in time order
+    }
+    t = t_reached;
+    q = Eigen::Map<const Eigen::VectorXd>(y, ws_.n);
+    v = Eigen::Map<const Eigen::VectorXd>(y + ws_.n, ws_.n);
+    r_.energy_dissipated = y[2 * ws_.n];
+    if (flag == CV_ROOT_RETURN) {
+      CVodeGetNumRhsEvals(I.mem, &nfe);
+      const GuardTable gt = guard_table(m_);
+      bool only_observers = true;
+      for (int g = 0; g < gt.count; ++g)
+        if (I.roots[g] != 0 && !is_observer(ws_, g)) only_observers = false;
+      if (only_observers) {  // the apex: record it and carry on without a restart
+        for (int g = 0; g < gt.count; ++g)
+          if (I.roots[g] != 0) apply_reset(ws_, h_, g, t, q, v, r_);
+        track_height(t, q, v);
+        if (opt_.trajectory) sample(t, q, v, false);  // the apex row
+        continue;
+      }
       // The interpolated root state is within tolerance of the manifold; put it exactly on it.
       r_.max_constraint_residual = std::max(r_.max_constraint_residual, project_positions(ws_, q, 0.0, 0));
       project_positions(ws_, q, I.proj_tol);
       project_velocities(ws_, q, v);
-      const GuardTable gt = guard_table(m_);
-      bool any_reset = false, impact = false;
-      bool sampled = false;
+      if (opt_.trajectory) sample(t, q, v, false);
+      bool impact = false;
       for (int g = 0; g < gt.count && !h_.terminal; ++g) {
         if (I.roots[g] == 0) continue;
-        if (is_observer(ws_, h_, g, q)) {
-          const std::size_t recorded = r_.events.size();
-          apply_reset(ws_, h_, g, t, q, v, r_);
-          track_height(t, q, v);
-          if (opt_.trajectory && r_.events.size() > recorded) sample(t, q, v, false);  // the apex row
-          continue;
-        }
-        if (!sampled && opt_.trajectory) sample(t, q, v, false), sampled = true;
         impact |= apply_reset(ws_, h_, g, t, q, v, r_);
-        any_reset = true;
+        if (is_observer(ws_, g)) track_height(t, q, v);
       }
-      if (!any_reset && !h_.terminal) continue;  // observers only: carry on without a restart
       r_.steps += steps;
-      r_.rhs_evaluations += nfe + nfe_ls;
+      r_.rhs_evaluations += nfe;
       if (h_.terminal) return false;
       after_reset(t, q, v, impact);
       return !h_.terminal;
     }
-    if (opt_.trajectory && t >= next_sample_) {
-      sample(t, q, v, false);
-      next_sample_ += m_.outputs.trajectory_step;
-    }
+    // CV_SUCCESS or CV_TSTOP_RETURN: the end of a step.
+    arm_risen_guards(ws_, h_, q);
+    sample_until(t, true);
     if (watch_drift && t >= next_drift_check && t < t_max) {
       next_drift_check = t + kDriftCheck;
       const double drift = project_positions(ws_, q, 0.0, 0);
@@ -321,24 +325,37 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
         project_velocities(ws_, q, v);
         CVodeGetNumRhsEvals(I.mem, &nfe);
         r_.steps += steps;
-        r_.rhs_evaluations += nfe + nfe_ls;
+        r_.rhs_evaluations += nfe;
         Eigen::Map<Eigen::VectorXd>(y, ws_.n) = q;
         Eigen::Map<Eigen::VectorXd>(y + ws_.n, ws_.n) = v;
         check(CVodeReInit(I.mem, t, I.y), "CVodeReInit");
       }
       continue;
     }
-    if (t >= t_max) {
+    if (flag == CV_TSTOP_RETURN || t >= t_max) {
       CVodeGetNumRhsEvals(I.mem, &nfe);
-
       r_.steps += steps;
-      r_.rhs_evaluations += nfe + nfe_ls;
+      r_.rhs_evaluations += nfe;
       h_.terminal = true;
       h_.status = h_.airborne ? Status::timeout : Status::no_takeoff;
       h_.message = h_.airborne ? "still in the air at t_max = " + format_number(t_max) + " s"
                                : "still on the ground at t_max = " + format_number(t_max) + " s";
       return false;
     }
+  }
+}
+
+// Trajectory rows on the output step up to t_end (included or not), interpolated within the
+// integrator's last step, which must cover them.
+void Run::sample_until(double t_end, bool inclusive) {
+  if (!opt_.trajectory) return;
+  Integrator& I = *ws_.integrator;
+  const double* y = N_VGetArrayPointer(I.interpolated);
+  for (; inclusive ? next_sample_ <= t_end : next_sample_ < t_end; next_sample_ += m_.outputs.trajectory_step) {
+    check(CVodeGetDky(I.mem, next_sample_, 0, I.interpolated), "CVodeGetDky");
+    q_sample_ = Eigen::Map<const Eigen::VectorXd>(y, ws_.n);
+    v_sample_ = Eigen::Map<const Eigen::VectorXd>(y + ws_.n, ws_.n);
+    sample(next_sample_, q_sample_, v_sample_, false);
   }
 }
 
@@ -437,7 +454,7 @@ Result Run::execute() {
       ballistic_finish(t, q, v);
       return r_;
     }
-    if (ws_.mode.on_ground() && free_dof(ws_, q, ws_.layout.rows) == 0 && v.norm() < 1e-12) {
+    if (ws_.mode.on_ground() && v.norm() < 1e-12 && free_dof(ws_, q, ws_.layout.rows) == 0) {
       h_.terminal = true;
       h_.status = Status::no_takeoff;
       h_.message = "the robot is jammed on the ground (no free motion left)";

@@ -19,6 +19,14 @@ nlohmann::json prototype_document() { return read_document("configs/prototype.js
 
 Model model_from(const nlohmann::json& document, const std::string& name) { return load_model(document, name); }
 
+nlohmann::json box_document() {
+  return {{"gravity", 9.81},
+          {"bodies", nlohmann::json::array({{{"name", "box"}, {"mass", 2.0}, {"inertia", 0.05}, {"com", {0.0, 0.0}},
+                                   {"angle", 0.0}, {"points", {{"foot", {0.02, -0.05}}}},
+                                   {"outline", {{-0.1, -0.05}, {0.1, -0.05}, {0.1, 0.05}, {-0.1, 0.05}}}}})},
+          {"ground", {{"foot", "box.foot"}}}};
+}
+
 std::string write_temp(const std::string& text, const std::string& suffix) {
   const char* tmp = std::getenv("TMPDIR");
   std::string pattern = std::string(tmp && *tmp ? tmp : "/tmp") + "/jumpsim_test_XXXXXX" + suffix;

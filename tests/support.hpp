@@ -15,6 +15,9 @@ std::string source_path(const std::string& relative);  // path inside the reposi
 nlohmann::json read_document(const std::string& relative);
 nlohmann::json prototype_document();
 Model model_from(const nlohmann::json& document, const std::string& name = "test.json");
+// A 2 kg, 20 cm x 10 cm box standing on its foot, a point of its bottom edge 2 cm right of
+// its centre; its outline corners are its contacts.
+nlohmann::json box_document();
 
 // Writes text to a fresh temporary file and returns its path.
 std::string write_temp(const std::string& text, const std::string& suffix = ".json");

@@ -80,14 +80,6 @@ json pendulum_document(double mass, double inertia, double d, double angle) {
           {"ground", {{"foot", "bob.pivot"}, {"mu", 100.0}}}};
 }
 
-json box_document() {
-  return {{"gravity", 9.81},
-          {"bodies", json::array({{{"name", "box"}, {"mass", 2.0}, {"inertia", 0.05}, {"com", {0.0, 0.0}},
-                                   {"angle", 0.0}, {"points", {{"foot", {0.02, -0.05}}}},
-                                   {"outline", {{-0.1, -0.05}, {0.1, -0.05}, {0.1, 0.05}, {-0.1, 0.05}}}}})},
-          {"ground", {{"foot", "box.foot"}}}};
-}
-
 // ---------------------------------------------------------------------------------------------
 // solve_dynamics
 
@@ -233,7 +225,7 @@ TEST(Dynamics, JacobianAndVelocityProductMatchFiniteDifferences) {
 
 TEST(Dynamics, DegenerateRowsAreReported) {
   // A box pinned at its foot with both bottom corners also held: four rows on three coordinates.
-  const Model m = model_from(box_document());
+  const Model m = model_from(test::box_document());
   Workspace ws(m);
   Mode mode = initial_mode(m);
   mode.contact_active[0] = mode.contact_active[1] = 1;
@@ -458,7 +450,7 @@ TEST(Dynamics, ACornerLandingStopsTheCornerAndConservesWhatTheImpulseCannotChang
   // A free box falling and spinning onto one corner (frictionless plastic contact): the
   // corner's normal velocity vanishes, the impulse pushes, horizontal momentum and the
   // angular momentum about the corner are unchanged, energy is lost.
-  const Model m = model_from(box_document());
+  const Model m = model_from(test::box_document());
   Workspace ws(m);
   Mode mode = initial_mode(m);
   mode.foot_pinned = false;

@@ -1,0 +1,107 @@
+// The guards' arming (core/events): a distance guard released by a reset is disarmed, d +
+// kPenetration, until its point has risen kArmDistance clear; arming happens at step ends
+// (arm_risen_guards), never by a root search, and never turns an armed guard back.
+#include "core/events.hpp"
+#include "core/kinematics.hpp"
+#include "core/mode.hpp"
+#include "core/workspace.hpp"
+#include "support.hpp"
+
+#include <gtest/gtest.h>
+
+#include <vector>
+
+namespace jumpsim {
+namespace {
+
+using nlohmann::json;
+using test::model_from;
+
+// test::box_document() turned by theta (counter-clockwise) about its foot, which stays where it is.
+Eigen::VectorXd tilted(const Model& m, double theta) {
+  Eigen::VectorXd q = m.initial_q;
+  const Vec2 foot = world_point(q, 0, m.foot.point.local);
+  q[2] = theta;
+  q.head<2>() = foot - rotate(theta, m.foot.point.local);
+  return q;
+}
+
+// Its contacts are the corners: 0 bottom left, 1 bottom right (the foot is 2 cm right of the
+// centre, on the bottom edge), 2 top right, 3 top left.
+struct Box {
+  Box() : m(model_from(test::box_document())), ws(m), gt(guard_table(m)), g(gt.count) { ws.set_mode(initial_mode(m)); }
+  double height(const Eigen::VectorXd& q, int contact) const {
+    return world_point(q, m.contacts[contact].body, m.contacts[contact].local).y();
+  }
+  const double* guards(const Eigen::VectorXd& q) {
+    evaluate_guards(ws, h, 0.0, q, Eigen::VectorXd::Zero(3), g.data());
+    return g.data();
+  }
+  int contact(int k) const { return gt.contact0 + k; }
+  Model m;
+  Workspace ws;
+  GuardTable gt;
+  HybridState h;
+  std::vector<double> g;
+};
+
+TEST(Events, AGuardOnTheGroundIsDisarmedAndPositive) {
+  Box box;
+  ASSERT_EQ(box.m.contacts.size(), 4u);
+  const Eigen::VectorXd q = box.m.initial_q;
+  rearm_guards(box.ws, box.h, q);
+  EXPECT_FALSE(box.h.armed[box.contact(0)]);
+  EXPECT_FALSE(box.h.armed[box.contact(1)]);
+  EXPECT_TRUE(box.h.armed[box.contact(2)]);  // the top corners are 10 cm up
+  const double* g = box.guards(q);
+  // Bottom corners at zero height: strictly positive, so no touchdown fires at once.
+  EXPECT_NEAR(g[box.contact(0)], kPenetration, 1e-15);
+  EXPECT_NEAR(g[box.contact(1)], kPenetration, 1e-15);
+  // Armed: the height itself.
+  EXPECT_NEAR(g[box.contact(2)], box.height(q, 2), 1e-15);
+  EXPECT_NEAR(g[box.contact(2)], 0.1, 1e-12);
+}
+
+TEST(Events, ADisarmedGuardFiresOnlyBelowThePenetrationDepth) {
+  Box box;
+  rearm_guards(box.ws, box.h, box.m.initial_q);
+  // Turning counter-clockwise about the foot sinks the bottom left corner, 12 cm from it.
+  for (double depth : {0.5 * kPenetration, 2 * kPenetration}) {
+    const Eigen::VectorXd q = tilted(box.m, depth / 0.12);
+    ASSERT_NEAR(box.height(q, 0), -depth, 1e-12);
+    const double g = box.guards(q)[box.contact(0)];
+    EXPECT_NEAR(g, kPenetration - depth, 1e-12);
+    EXPECT_EQ(g > 0, depth < kPenetration);
+  }
+}
+
+TEST(Events, AGuardArmsOnceItsPointHasRisenClear) {
+  Box box;
+  rearm_guards(box.ws, box.h, box.m.initial_q);
+  // The bottom right corner, 8 cm right of the foot, rises by 0.08 theta.
+  const Eigen::VectorXd low = tilted(box.m, 0.5 * kArmDistance / 0.08), high = tilted(box.m, 1.5 * kArmDistance / 0.08);
+  arm_risen_guards(box.ws, box.h, low);
+  EXPECT_FALSE(box.h.armed[box.contact(1)]) << "armed at " << box.height(low, 1) << " m";
+  EXPECT_NEAR(box.guards(low)[box.contact(1)], box.height(low, 1) + kPenetration, 1e-15);
+  arm_risen_guards(box.ws, box.h, high);
+  EXPECT_TRUE(box.h.armed[box.contact(1)]) << "not armed at " << box.height(high, 1) << " m";
+  EXPECT_NEAR(box.guards(high)[box.contact(1)], box.height(high, 1), 1e-15);
+  EXPECT_FALSE(box.h.armed[box.contact(0)]);  // the left corner went down, not up
+}
+
+TEST(Events, ArmingNeverDisarmsOnlyAResetDoes) {
+  Box box;
+  const Eigen::VectorXd high = tilted(box.m, 1.5 * kArmDistance / 0.08);
+  rearm_guards(box.ws, box.h, high);
+  ASSERT_TRUE(box.h.armed[box.contact(1)]);
+  // Back down to the ground: an armed guard stays armed, so the touchdown is found at d = 0.
+  const Eigen::VectorXd q = box.m.initial_q;
+  arm_risen_guards(box.ws, box.h, q);
+  EXPECT_TRUE(box.h.armed[box.contact(1)]);
+  EXPECT_NEAR(box.guards(q)[box.contact(1)], box.height(q, 1), 1e-15);
+  rearm_guards(box.ws, box.h, q);  // what follows a reset
+  EXPECT_FALSE(box.h.armed[box.contact(1)]);
+}
+
+}  // namespace
+}  // namespace jumpsim
