@@ -824,21 +824,66 @@ INSTANTIATE_TEST_SUITE_P(Variants, Prototype,
 // A spring stiff enough that the EPJ stays open until landing (no_relock): the whole flight is
 // integrated (~0.6 s, thousands of steps), long enough for Adams to drift off the constraints
 // without the drift control of integrate_phase (1.2e-7 m before it).
+// The prototype with a stiffness at which its EPJ stays open to the landing: the middle of the
+// run of no_relock stiffnesses in 1.2x..3x the prototype's, in steps of 0.02x (where that run
+// lies, and whether higher stiffnesses slip instead, depends on the calibration; its ends are
+// the edge of relocking, where the status turns on the last digits).
+const json& no_relock_prototype() {
+  static const json doc = [] {
+    const json base = test::prototype_document();
+    const double k0 = base["epj"]["stiffness"].get<double>();
+    auto with_factor = [&](double factor) {
+      json d = base;
+      d["epj"]["stiffness"] = factor * k0;
+      return d;
+    };
+    std::vector<int> run;
+    for (int i = 60; i <= 150; ++i) {
+      const bool open = simulate(model_from(with_factor(0.02 * i))).status == Status::no_relock;
+      if (open) run.push_back(i);
+      else if (!run.empty()) break;
+    }
+    return run.empty() ? base : with_factor(0.02 * run[run.size() / 2]);
+  }();
+  return doc;
+}
+
 TEST(Simulate, NoRelockFlightStaysOnTheConstraints) {
-  // The first of these stiffnesses at which the prototype's EPJ stays open to the landing
-  // (higher ones may slip instead: which depends on the calibration).
-  const json base = test::prototype_document();
-  Result r;
-  for (double factor : {1.4, 1.6, 1.8, 2.0, 2.5, 3.0}) {
-    json doc = base;
-    doc["epj"]["stiffness"] = factor * base["epj"]["stiffness"].get<double>();
-    r = simulate(model_from(doc));
-    if (r.status == Status::no_relock) break;
-  }
+  const Result r = simulate(model_from(no_relock_prototype()));
   ASSERT_EQ(r.status, Status::no_relock) << r.message;
   ASSERT_GT(r.t_land - r.t_takeoff, 0.3);
   EXPECT_LT(r.max_constraint_residual, 1e-9);
   EXPECT_LT(r.energy_drift, 1e-7 * r.energy_stored);
+}
+
+// Sampling the trajectory only reads the integrator's interpolant: the steps, the events and
+// every output are the same with and without it, bit for bit, and the rows come in time order.
+// Checked on the jump that relocks and on one whose whole flight is integrated (with its drift
+// checks and restarts).
+TEST(Simulate, WritingTheTrajectoryChangesNothing) {
+  for (const json& doc : {test::prototype_document(), no_relock_prototype()}) {
+    const Model m = model_from(doc);
+    const Result plain = simulate(m);
+    const RunOutput traced = run_with_trajectory(m);
+    const Result& r = traced.result;
+    EXPECT_EQ(r.steps, plain.steps);
+    EXPECT_EQ(r.rhs_evaluations, plain.rhs_evaluations);
+    EXPECT_EQ(r.status, plain.status);
+    ASSERT_EQ(r.events.size(), plain.events.size());
+    for (std::size_t i = 0; i < r.events.size(); ++i) {
+      EXPECT_EQ(r.events[i].name, plain.events[i].name);
+      EXPECT_EQ(r.events[i].t, plain.events[i].t) << r.events[i].name;
+    }
+    for (double Result::*out : {&Result::omega_final, &Result::jump_distance, &Result::jump_height, &Result::t_land,
+                                  &Result::landing_pitch, &Result::max_constraint_residual, &Result::energy_drift}) {
+      if (std::isnan(plain.*out)) EXPECT_TRUE(std::isnan(r.*out));
+      else EXPECT_EQ(r.*out, plain.*out);
+    }
+    ASSERT_GT(traced.trajectory.size(), 100u);
+    for (std::size_t i = 1; i < traced.trajectory.size(); ++i)
+      ASSERT_LE(traced.trajectory.t(i - 1), traced.trajectory.t(i)) << "row " << i;
+    EXPECT_EQ(traced.trajectory.t(traced.trajectory.size() - 1), plain.t_land);
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
