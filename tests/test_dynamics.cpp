@@ -164,15 +164,18 @@ TEST(Dynamics, AccelerationsSatisfyEveryConstraintRow) {
 // A hanging chain of ten links (nine joints + the pinned top: 20 rows) takes the factorisation's
 // any-size path (sizes up to 16 rows are compiled apart); both must satisfy the same equations.
 json chain_document(int links) {
+  // std::string(prefix) + ..., not prefix + ...: GCC 12 warns (-Wrestrict) on the inlined
+  // insert of operator+(const char*, std::string&&), a known false positive of GCC 12.
+  auto named = [](const char* prefix, int i) { return std::string(prefix) + std::to_string(i); };
   json bodies = json::array(), joints = json::array();
   for (int i = 0; i < links; ++i) {
-    json b = {{"name", "link" + std::to_string(i)}, {"mass", 0.1 + 0.01 * i}, {"inertia", 1e-4 * (1 + i)}, {"com", {0.0, 0.0}},
+    json b = {{"name", named("link", i)}, {"mass", 0.1 + 0.01 * i}, {"inertia", 1e-4 * (1 + i)}, {"com", {0.0, 0.0}},
               {"points", {{"top", {0.0, 0.05}}, {"bottom", {0.0, -0.05}}}}};
     if (i == 0) b["angle"] = 0.3;
     bodies.push_back(b);
     if (i > 0)
-      joints.push_back({{"name", "j" + std::to_string(i)}, {"parent", "link" + std::to_string(i - 1)}, {"parent_point", "bottom"},
-                        {"child", "link" + std::to_string(i)}, {"child_point", "top"}, {"angle", 0.1 * ((i % 3) - 1)}});
+      joints.push_back({{"name", named("j", i)}, {"parent", named("link", i - 1)}, {"parent_point", "bottom"},
+                        {"child", named("link", i)}, {"child_point", "top"}, {"angle", 0.1 * ((i % 3) - 1)}});
   }
   return {{"gravity", 9.81}, {"bodies", bodies}, {"joints", joints}, {"ground", {{"foot", "link0.top"}, {"mu", 100.0}}}};
 }
