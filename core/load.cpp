@@ -501,10 +501,19 @@ class ModelBuilder {
       JointStop s;
       s.name = r.string("name");
       s.joint = joint_ref(r, "joint");
-      if (s.joint == model_.epj_joint) r.fail("joint", "the EPJ's stop is its switch (phi0)");
       if (r.has("max") == r.has("min")) r.fail("", "give exactly one of \"max\" or \"min\"");
       s.side = r.has("max") ? +1 : -1;
       s.limit = r.has("max") ? r.number("max") : r.number("min");
+      // The EPJ's joint angle is 0 while shut and grows in its opening sense; its switch holds
+      // the other side (phi0), so a stop there can only limit the opening.
+      if (s.joint == model_.epj_joint) {
+        const double sense = model_.epj.sense;
+        const char* key = s.side > 0 ? "max" : "min";
+        if (s.side != sense)
+          r.fail(key, std::string("the EPJ's switch (phi0) is its stop on this side; a stop on the EPJ limits its opening: give \"") +
+                          (sense > 0 ? "max\" > 0 (it opens counter-clockwise)" : "min\" < 0 (it opens clockwise)"));
+        if (!(sense * s.limit > 0)) r.fail(key, "must open the EPJ beyond phi0 (" + std::string(sense > 0 ? "> 0" : "< 0") + ")");
+      }
       s.lock = r.boolean("lock", true);
       r.finish();
       model_.stops.push_back(s);

@@ -327,6 +327,31 @@ TEST(Load, UnknownJointName) {
   EXPECT_TRUE(rejects(with(doc, "/stops/0/joint", "ankle"), "/stops/0/joint", "no joint named 'ankle'"));
 }
 
+// A stop on the EPJ's joint (named "epj": 0 while shut, growing in its opening sense) may only
+// limit the opening; the switch at phi0 is its stop on the other side.
+TEST(Load, AStopOnTheEpjOnlyLimitsItsOpening) {
+  json doc = prototype_document();
+  const bool clockwise = doc["epj"]["opens"] == "clockwise";
+  const std::string open_side = clockwise ? "min" : "max", switch_side = clockwise ? "max" : "min";
+  const double opening = clockwise ? -0.5 : 0.5;
+  const std::size_t s = doc["stops"].size();
+  const std::string at = "/stops/" + std::to_string(s);
+  doc["stops"].push_back({{"name", "epj_opening"}, {"joint", "epj"}, {open_side, opening}, {"lock", false}});
+  const Model m = model_from(doc, kFile);
+  ASSERT_EQ(m.stops.size(), s + 1);
+  EXPECT_EQ(m.stops[s].joint, m.epj_joint);
+  EXPECT_EQ(m.stops[s].side, m.epj.sense);
+  EXPECT_FALSE(m.stops[s].lock);
+
+  json wrong_sign = doc;
+  wrong_sign["stops"][s][open_side] = -opening;
+  EXPECT_TRUE(rejects(wrong_sign, at + "/" + open_side, "must open the EPJ beyond phi0"));
+  json switch_stop = doc;
+  switch_stop["stops"][s].erase(open_side);
+  switch_stop["stops"][s][switch_side] = -opening;
+  EXPECT_TRUE(rejects(switch_stop, at + "/" + switch_side, "limits its opening"));
+}
+
 TEST(Load, UnknownPointName) {
   const json doc = prototype_document();
   EXPECT_TRUE(rejects(with(doc, "/joints/0/parent_point", "elbow"), "/joints/0/parent_point", "no point named 'elbow'"));

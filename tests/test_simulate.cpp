@@ -403,6 +403,16 @@ struct Variant {
   std::function<bool(json&)> apply;  // false: the override does not apply to this model
 };
 
+const json& no_relock_prototype();
+
+// A stop on the EPJ's joint ("epj") at `opening` rad beyond phi0, on its opening side.
+json with_opening_stop(json doc, double opening) {
+  const bool clockwise = doc["epj"]["opens"] == "clockwise";
+  doc["stops"].push_back({{"name", "epj_opening"}, {"joint", "epj"}, {clockwise ? "min" : "max", clockwise ? -opening : opening},
+                          {"lock", false}});
+  return doc;
+}
+
 bool scale_stiffness(json& doc, double factor) {
   if (!doc.contains("epj")) return false;
   apply_override(doc, parse_override("/epj/stiffness=" + json(doc["epj"]["stiffness"].get<double>() * factor).dump(), "prototype"),
@@ -426,6 +436,14 @@ const std::vector<Variant>& variants() {
       {"high_friction",
        [](json& d) {
          d["ground"]["mu"] = 20.0;
+         return true;
+       }},
+      // The spring of the no_relock variant, with a stop 0.5 rad into the opening that the
+      // module reaches in the air and rests on: the flight from there is rigid.
+      {"opening_stop",
+       [](json& d) {
+         if (!d.contains("epj")) return false;
+         d = with_opening_stop(no_relock_prototype(), 0.5);
          return true;
        }},
       {"epj_disabled_high_friction",
@@ -817,7 +835,7 @@ TEST_P(Prototype, OmegaFinalConvergesWithTheTolerances) {
 
 INSTANTIATE_TEST_SUITE_P(Variants, Prototype,
                          ::testing::Values("as_configured", "epj_disabled", "stiffness_x0_5", "stiffness_x1_2", "high_friction",
-                                           "epj_disabled_high_friction"),
+                                           "opening_stop", "epj_disabled_high_friction"),
                          [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
 
 
@@ -854,6 +872,53 @@ TEST(Simulate, NoRelockFlightStaysOnTheConstraints) {
   ASSERT_GT(r.t_land - r.t_takeoff, 0.3);
   EXPECT_LT(r.max_constraint_residual, 1e-9);
   EXPECT_LT(r.energy_drift, 1e-7 * r.energy_stored);
+}
+
+// A stop on the EPJ's opening side (core/load: a joint stop on "epj") bounds the module's swing.
+// Resting on it, the robot is rigid and its flight closed-form; one it bounces off only
+// turns the module back. Either way the opening never passes it.
+double max_opening(const Model& m, const Trajectory& tr) {
+  double max = -1e300;
+  for (std::size_t i = 0; i < tr.size(); ++i) max = std::max(max, tr.at(i, "phi") - m.epj.phi0);
+  return max;
+}
+
+bool has_event(const Result& r, const std::string& name) {
+  return std::any_of(r.events.begin(), r.events.end(), [&](const EventRecord& e) { return e.name == name; });
+}
+
+TEST(Simulate, TheModuleRestsOnAnEpjOpeningStopAndTheFlightIsRigid) {
+  const Result open = simulate(model_from(no_relock_prototype()));
+  ASSERT_EQ(open.status, Status::no_relock);
+  const Model m = model_from(with_opening_stop(no_relock_prototype(), 0.5));
+  const RunOutput out = run_with_trajectory(m);
+  const Result& r = out.result;
+  ASSERT_EQ(r.status, Status::ok) << r.message;
+  EXPECT_TRUE(has_event(r, "stop:epj_opening"));
+  EXPECT_FALSE(has_event(r, "stop_release:epj_opening"));
+  EXPECT_FALSE(has_event(r, "epj_relock"));
+  EXPECT_TRUE(has_event(r, "rigid"));
+  EXPECT_TRUE(std::isfinite(r.omega_final));
+  EXPECT_TRUE(std::isnan(r.t_relock));
+  EXPECT_LE(max_opening(m, out.trajectory), 0.5 + 1e-9);
+  EXPECT_GT(max_opening(m, out.trajectory), 0.5 - 1e-9);
+  // Closed form from the stop on: a few hundred steps, not the thousands of the open flight.
+  EXPECT_LT(r.steps, open.steps / 10);
+}
+
+TEST(Simulate, TheModuleBouncesOffAnEpjOpeningStopItIsPulledBackFrom) {
+  // Far enough into the opening for the spring to pull the module back off it (found by scanning
+  // so that the test follows the calibration).
+  for (double opening = 0.5; opening < 3.0; opening += 0.25) {
+    const Model m = model_from(with_opening_stop(no_relock_prototype(), opening));
+    const RunOutput out = run_with_trajectory(m);
+    if (!has_event(out.result, "stop_release:epj_opening")) continue;
+    EXPECT_TRUE(has_event(out.result, "stop:epj_opening"));
+    EXPECT_LE(max_opening(m, out.trajectory), opening + 1e-9);
+    EXPECT_LT(out.result.max_constraint_residual, 1e-9);
+    return;
+  }
+  GTEST_SKIP() << "the calibrated module rests on the stop at every opening tried";
 }
 
 // Sampling the trajectory only reads the integrator's interpolant: the steps, the events and
