@@ -401,7 +401,14 @@ void Run::ballistic_finish(double t, const Eigen::VectorXd& q, const Eigen::Vect
   }
   b.state_at(td.t, qs, vs);
   r_.t_land = td.t;
-  r_.events.push_back({"land:" + (td.contact >= 0 ? m_.contacts[td.contact].name : m_.foot.point.name), td.t});
+  const std::string& what = td.contact >= 0 ? m_.contacts[td.contact].name : m_.foot.point.name;
+  r_.events.push_back({"land:" + what, td.t});
+  // Rigid with the EPJ open: its module rests on a stop that limits the opening, and the
+  // switch never relocked (at phi0 the robot is rigid too, but that is the switch's own stop).
+  if (ws_.mode.epj == EpjState::open) {
+    h_.status = Status::no_relock;
+    h_.message = "landed on " + what + " before the EPJ relocked, its module rigid on an opening stop";
+  }
   if (opt_.trajectory) sample(td.t, qs, vs, true);
   finish(td.t, qs, vs);
 }

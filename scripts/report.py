@@ -549,6 +549,48 @@ def spring_facts(model):
             "opens": epj.get("opens", "counterclockwise"), "module_origin": epj.get("module_origin")}
 
 
+def opening_facts(model, run_epj, trajectory_csv):
+    """How far and how long the baseline's EPJ opens, and what limits the opening.
+
+    The opening is phi - phi0 over the rows of the jump's trajectory (its samples and every event
+    instant); the limit is a joint stop on the EPJ's joint ("epj"), if the model has one.
+    """
+    epj = model.get("epj") or {}
+    stops = [s for s in model.get("stops", []) if s.get("joint") == "epj"]
+    facts = {"stop": None}
+    if stops:
+        s = stops[0]
+        facts["stop"] = {"name": s.get("name"), "opening": abs(s.get("min", s.get("max", 0.0))), "lock": s.get("lock", True)}
+    phi0 = epj.get("phi0")
+    if phi0 is not None and os.path.isfile(trajectory_csv):
+        with open(trajectory_csv, newline="", encoding="utf-8") as f:
+            phis = [float(r["phi"]) for r in csv.DictReader(f) if r.get("phi") not in (None, "")]
+        if phis:
+            facts["max_opening"] = max(phis) - phi0
+    run = run_epj or {}
+    if isinstance(run.get("t_release"), (int, float)) and isinstance(run.get("t_relock"), (int, float)):
+        facts["open_time"] = run["t_relock"] - run["t_release"]
+    return facts
+
+
+def opening_text(facts):
+    parts = []
+    if "max_opening" in facts:
+        text = f"the baseline jump's EPJ opens by at most {math.degrees(facts['max_opening']):.3f} deg"
+        if "open_time" in facts:
+            text += f", for {1e3 * facts['open_time']:.3f} ms from release to relock"
+        parts.append(text)
+    st = facts.get("stop")
+    if st:
+        how = ("a module that reaches it is locked there" if st["lock"] else
+               "a module resting on it makes the robot rigid, and the run is `no_relock`, as the switch never relocked")
+        parts.append(f"its opening is limited to {st['opening']:.3g} rad ({math.degrees(st['opening']):.0f} deg) "
+                     f"by the {'locking' if st['lock'] else 'one-sided'} stop `{st['name']}`: {how}")
+    else:
+        parts.append("nothing limits its opening")
+    return "; ".join(parts)
+
+
 def inertia_rows(model):
     """Each body's inertia against the largest a body of its mass can have within its extent.
 
@@ -807,7 +849,7 @@ def write_md(path, ctx):
              + ("`epj.module_origin` is **set** " + f"({mm(sf['module_origin'][0])}, {mm(sf['module_origin'][1])}): "
                 "moving O moves only the axis" if sf.get("module_origin") else
                 "`epj.module_origin` is **not set**: moving O moves the whole rear frame and the leg with it")
-             + ".")
+             + "; " + opening_text(ctx["opening"]) + ".")
     L.append("")
     L.append(EXPLANATION)
     L.append("")
@@ -850,7 +892,17 @@ EXPLANATION = """Why (hand-written; the research note `/work/research/RESEARCH.m
   one-sided cases beyond each crossing (a backward flip) keep the crossings real.
 - **The zero crossings in x and y** are tied to the CoM position and the leg's geometry, which the paper does not
   give: a calibration that fits the one-jump rows does not pin where the line through G and O passes through the
-  CoM, so these rows are the most sensitive to the reconstructed geometry."""
+  CoM, so these rows are the most sensitive to the reconstructed geometry.
+- **The EPJ barely opens, and what limits it.** In the calibrated jumps the module turns relative to the body by
+  a fraction of a degree between release and relock (the generated facts above): the fit uses the EPJ as a brief
+  release of the body from the leg's thrust line in the last fraction of a millisecond of stance, not as the
+  visible swing of the paper's Fig. 1(d). Above the relock limit the module does not come back; without a limit
+  on the opening it then swings most of a turn, through where the body is, for the whole flight (thousands of
+  integrator steps, which made such points cost ~100 jumps each in the sweeps). The paper gives no range, so the
+  prototype's opening stop is an assumption, placed beyond what the baseline jump and the one-parameter sweeps
+  reach (a few points of the three-dimensional grid that swung further and came back later now stay on it): a
+  module that reaches it comes to rest on it, the robot is rigid from there (a closed-form flight), and the point
+  stays `no_relock`."""
 
 
 def nearest_axis(sweep, axis, value):
@@ -993,7 +1045,8 @@ def main(argv=None):
                           + ").")
     ctx = dict(rows=rows, trends=trs, model=model, model_file=a.model, figures=a.figures, versions=versions,
                missing=missing, sweeps=sweeps, zeros=zeros, leg_text=leg, robust_text=robust_text,
-               trace_text=trace_text, spring=spring_facts(model), inertias=inertia_rows(model))
+               trace_text=trace_text, spring=spring_facts(model), inertias=inertia_rows(model),
+               opening=opening_facts(model, runs.get("epj"), res("run_epj.csv")))
     if a.calibration:
         ctx["calibration"] = calibration_text(read_json(a.calibration, missing), model)
 
@@ -1012,6 +1065,7 @@ def main(argv=None):
         "trends": [{k: t[k] for k in ("name", "claim", "holds", "criterion", "numbers", "check")} for t in trs],
         "leg": leg_info,
         "inertias": ctx["inertias"],
+        "epj_opening": ctx["opening"],
         "statuses": {n: s.statuses() for n, s in sweeps.items() if s.ok()},
     }
     with open(a.json, "w", encoding="utf-8") as f:

@@ -14,6 +14,7 @@
 
 #include <Eigen/LU>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <string>
@@ -64,12 +65,13 @@ VectorXd admissible_pose(Workspace& ws, std::mt19937& rng, double spread) {
 }
 
 // The prototype with the EPJ open and the foot pinned, or fully airborne.
-Mode prototype_mode(const Model& m, bool foot, EpjState epj, StopState stop) {
+// `stop` for the leg's stops; the stops on the EPJ's opening (joint "epj") in `epj_stop`.
+Mode prototype_mode(const Model& m, bool foot, EpjState epj, StopState stop, StopState epj_stop = StopState::free) {
   Mode mode = initial_mode(m);
   mode.foot_pinned = foot;
   mode.epj = epj;
   mode.contact_active.assign(m.contacts.size(), 0);
-  mode.stops.assign(m.stops.size(), stop);
+  for (std::size_t s = 0; s < m.stops.size(); ++s) mode.stops[s] = m.stops[s].joint == m.epj_joint ? epj_stop : stop;
   return mode;
 }
 
@@ -123,6 +125,10 @@ std::vector<NamedMode> prototype_modes(const Model& m) {
   out.push_back({"flight, EPJ open", prototype_mode(m, false, EpjState::open, StopState::free)});
   out.push_back({"flight, EPJ open, leg locked", prototype_mode(m, false, EpjState::open, StopState::locked)});
   out.push_back({"flight, rigid", prototype_mode(m, false, EpjState::relocked, StopState::locked)});
+  const bool opening_stop = std::any_of(m.stops.begin(), m.stops.end(), [&](const JointStop& s) { return s.joint == m.epj_joint; });
+  if (opening_stop)
+    out.push_back({"flight, EPJ on its opening stop, leg locked",
+                   prototype_mode(m, false, EpjState::open, StopState::locked, StopState::at_stop)});
   Mode nose = prototype_mode(m, true, EpjState::open, StopState::free);
   nose.contact_active = initial_mode(m).contact_active;  // the initial contacts, EPJ open
   out.push_back({"stance + initial contacts, EPJ open", nose});

@@ -842,13 +842,22 @@ INSTANTIATE_TEST_SUITE_P(Variants, Prototype,
 // A spring stiff enough that the EPJ stays open until landing (no_relock): the whole flight is
 // integrated (~0.6 s, thousands of steps), long enough for Adams to drift off the constraints
 // without the drift control of integrate_phase (1.2e-7 m before it).
-// The prototype with a stiffness at which its EPJ stays open to the landing: the middle of the
+// The prototype, without its opening stop, at a stiffness at which its EPJ stays open to the landing: the middle of the
 // run of no_relock stiffnesses in 1.2x..3x the prototype's, in steps of 0.02x (where that run
 // lies, and whether higher stiffnesses slip instead, depends on the calibration; its ends are
 // the edge of relocking, where the status turns on the last digits).
+// The prototype without its stops on the EPJ's opening: nothing keeps a module that does not
+// come back from swinging for the whole flight.
+json without_opening_stops(json doc) {
+  json& stops = doc["stops"];
+  for (std::size_t i = stops.size(); i-- > 0;)
+    if (stops[i]["joint"] == "epj") stops.erase(i);
+  return doc;
+}
+
 const json& no_relock_prototype() {
   static const json doc = [] {
-    const json base = test::prototype_document();
+    const json base = without_opening_stops(test::prototype_document());
     const double k0 = base["epj"]["stiffness"].get<double>();
     auto with_factor = [&](double factor) {
       json d = base;
@@ -875,8 +884,9 @@ TEST(Simulate, NoRelockFlightStaysOnTheConstraints) {
 }
 
 // A stop on the EPJ's opening side (core/load: a joint stop on "epj") bounds the module's swing.
-// Resting on it, the robot is rigid and its flight closed-form; one it bounces off only
-// turns the module back. Either way the opening never passes it.
+// Resting on it, the robot is rigid and its flight closed-form, but the switch never relocked:
+// no_relock, with the rigid robot's omega_final. One it bounces off only turns the module back.
+// Either way the opening never passes it.
 double max_opening(const Model& m, const Trajectory& tr) {
   double max = -1e300;
   for (std::size_t i = 0; i < tr.size(); ++i) max = std::max(max, tr.at(i, "phi") - m.epj.phi0);
@@ -893,7 +903,8 @@ TEST(Simulate, TheModuleRestsOnAnEpjOpeningStopAndTheFlightIsRigid) {
   const Model m = model_from(with_opening_stop(no_relock_prototype(), 0.5));
   const RunOutput out = run_with_trajectory(m);
   const Result& r = out.result;
-  ASSERT_EQ(r.status, Status::ok) << r.message;
+  EXPECT_EQ(r.status, Status::no_relock) << r.message;
+  EXPECT_NE(r.message.find("opening stop"), std::string::npos) << r.message;
   EXPECT_TRUE(has_event(r, "stop:epj_opening"));
   EXPECT_FALSE(has_event(r, "stop_release:epj_opening"));
   EXPECT_FALSE(has_event(r, "epj_relock"));
@@ -904,6 +915,17 @@ TEST(Simulate, TheModuleRestsOnAnEpjOpeningStopAndTheFlightIsRigid) {
   EXPECT_GT(max_opening(m, out.trajectory), 0.5 - 1e-9);
   // Closed form from the stop on: a few hundred steps, not the thousands of the open flight.
   EXPECT_LT(r.steps, open.steps / 10);
+}
+
+// The calibrated prototype's own opening stop does that for the module that does not come back.
+TEST(Simulate, ThePrototypesOpeningStopHoldsAModuleThatDoesNotComeBack) {
+  json doc = test::prototype_document();
+  ASSERT_NE(doc.dump(), without_opening_stops(doc).dump()) << "configs/prototype.json has no stop on the EPJ's opening";
+  doc["epj"]["stiffness"] = no_relock_prototype()["epj"]["stiffness"];
+  const Result r = simulate(model_from(doc));
+  EXPECT_EQ(r.status, Status::no_relock) << r.message;
+  EXPECT_TRUE(has_event(r, "rigid"));
+  EXPECT_TRUE(std::isfinite(r.omega_final));
 }
 
 TEST(Simulate, TheModuleBouncesOffAnEpjOpeningStopItIsPulledBackFrom) {
