@@ -496,10 +496,12 @@ class ModelBuilder {
 
   void read_stops(ObjectReader& root) {
     const json& arr = root.array("stops", false);
+    std::set<std::string> names;  // a stop's name names its events
     for (std::size_t i = 0; i < arr.size(); ++i) {
       ObjectReader r(arr[i], root, "stops", static_cast<std::ptrdiff_t>(i));
       JointStop s;
       s.name = r.string("name");
+      if (!names.insert(s.name).second) r.fail("name", "duplicate stop name '" + s.name + "'");
       s.joint = joint_ref(r, "joint");
       if (r.has("max") == r.has("min")) r.fail("", "give exactly one of \"max\" or \"min\"");
       s.side = r.has("max") ? +1 : -1;

@@ -576,14 +576,16 @@ def opening_facts(model, run_epj, trajectory_csv):
 def opening_text(facts):
     parts = []
     if "max_opening" in facts:
-        text = f"the baseline jump's EPJ opens by at most {math.degrees(facts['max_opening']):.3f} deg"
+        text = (f"the baseline jump's EPJ opens by {math.degrees(facts['max_opening']):.3f} deg at most on its "
+                "trajectory's rows (the output step and every event instant)")
         if "open_time" in facts:
             text += f", for {1e3 * facts['open_time']:.3f} ms from release to relock"
         parts.append(text)
     st = facts.get("stop")
     if st:
         how = ("a module that reaches it is locked there" if st["lock"] else
-               "a module resting on it makes the robot rigid, and the run is `no_relock`, as the switch never relocked")
+               "a module resting on it with the leg locked makes the robot rigid, and the run is `no_relock`, "
+               "as the switch never relocked")
         parts.append(f"its opening is limited to {st['opening']:.3g} rad ({math.degrees(st['opening']):.0f} deg) "
                      f"by the {'locking' if st['lock'] else 'one-sided'} stop `{st['name']}`: {how}")
     else:

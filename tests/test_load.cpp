@@ -331,6 +331,9 @@ TEST(Load, UnknownJointName) {
 // limit the opening; the switch at phi0 is its stop on the other side.
 TEST(Load, AStopOnTheEpjOnlyLimitsItsOpening) {
   json doc = prototype_document();
+  json& existing = doc["stops"];  // the prototype's own opening stop, if it has one
+  for (std::size_t i = existing.size(); i-- > 0;)
+    if (existing[i]["joint"] == "epj") existing.erase(i);
   const bool clockwise = doc["epj"]["opens"] == "clockwise";
   const std::string open_side = clockwise ? "min" : "max", switch_side = clockwise ? "max" : "min";
   const double opening = clockwise ? -0.5 : 0.5;
@@ -350,6 +353,14 @@ TEST(Load, AStopOnTheEpjOnlyLimitsItsOpening) {
   switch_stop["stops"][s].erase(open_side);
   switch_stop["stops"][s][switch_side] = -opening;
   EXPECT_TRUE(rejects(switch_stop, at + "/" + switch_side, "limits its opening"));
+}
+
+TEST(Load, StopNamesAreUnique) {
+  json doc = prototype_document();
+  json twin = doc["stops"][0];
+  doc["stops"].push_back(twin);
+  const std::string at = "/stops/" + std::to_string(doc["stops"].size() - 1) + "/name";
+  EXPECT_TRUE(rejects(doc, at, "duplicate stop name '" + twin["name"].get<std::string>() + "'"));
 }
 
 TEST(Load, UnknownPointName) {

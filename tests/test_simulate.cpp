@@ -23,6 +23,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace jumpsim {
@@ -405,8 +406,19 @@ struct Variant {
 
 const json& no_relock_prototype();
 
-// A stop on the EPJ's joint ("epj") at `opening` rad beyond phi0, on its opening side.
+// The prototype without its stops on the EPJ's opening: nothing keeps a module that does not
+// come back from swinging for the whole flight.
+json without_opening_stops(json doc) {
+  json& stops = doc["stops"];
+  for (std::size_t i = stops.size(); i-- > 0;)
+    if (stops[i]["joint"] == "epj") stops.erase(i);
+  return doc;
+}
+
+// A stop on the EPJ's joint ("epj") at `opening` rad beyond phi0, on its opening side, in place
+// of any the model has.
 json with_opening_stop(json doc, double opening) {
+  doc = without_opening_stops(std::move(doc));
   const bool clockwise = doc["epj"]["opens"] == "clockwise";
   doc["stops"].push_back({{"name", "epj_opening"}, {"joint", "epj"}, {clockwise ? "min" : "max", clockwise ? -opening : opening},
                           {"lock", false}});
@@ -846,15 +858,6 @@ INSTANTIATE_TEST_SUITE_P(Variants, Prototype,
 // run of no_relock stiffnesses in 1.2x..3x the prototype's, in steps of 0.02x (where that run
 // lies, and whether higher stiffnesses slip instead, depends on the calibration; its ends are
 // the edge of relocking, where the status turns on the last digits).
-// The prototype without its stops on the EPJ's opening: nothing keeps a module that does not
-// come back from swinging for the whole flight.
-json without_opening_stops(json doc) {
-  json& stops = doc["stops"];
-  for (std::size_t i = stops.size(); i-- > 0;)
-    if (stops[i]["joint"] == "epj") stops.erase(i);
-  return doc;
-}
-
 const json& no_relock_prototype() {
   static const json doc = [] {
     const json base = without_opening_stops(test::prototype_document());
@@ -929,8 +932,8 @@ TEST(Simulate, ThePrototypesOpeningStopHoldsAModuleThatDoesNotComeBack) {
 }
 
 TEST(Simulate, TheModuleBouncesOffAnEpjOpeningStopItIsPulledBackFrom) {
-  // Far enough into the opening for the spring to pull the module back off it (found by scanning
-  // so that the test follows the calibration).
+  // Far enough into the opening for the spring to pull the module back off it (found by scanning,
+  // so that the test follows the calibration; it fails if no opening in the scan bounces).
   for (double opening = 0.5; opening < 3.0; opening += 0.25) {
     const Model m = model_from(with_opening_stop(no_relock_prototype(), opening));
     const RunOutput out = run_with_trajectory(m);
@@ -940,7 +943,7 @@ TEST(Simulate, TheModuleBouncesOffAnEpjOpeningStopItIsPulledBackFrom) {
     EXPECT_LT(out.result.max_constraint_residual, 1e-9);
     return;
   }
-  GTEST_SKIP() << "the calibrated module rests on the stop at every opening tried";
+  ADD_FAILURE() << "the module rests on the stop at every opening from 0.5 to 2.75 rad: no bounce to test (pick another stiffness)";
 }
 
 // Sampling the trajectory only reads the integrator's interpolant: the steps, the events and
