@@ -39,6 +39,13 @@ std::string write_temp(const std::string& text, const std::string& suffix) {
   return buf.data();
 }
 
+nlohmann::json without_opening_stops(nlohmann::json doc) {
+  nlohmann::json& stops = doc["stops"];
+  for (std::size_t i = stops.size(); i-- > 0;)
+    if (stops[i]["joint"] == "epj") stops.erase(i);
+  return doc;
+}
+
 nlohmann::json without_module_origin(nlohmann::json doc) {
   nlohmann::json& epj = doc["epj"];
   if (!epj.contains("module_origin")) return doc;

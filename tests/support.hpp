@@ -29,6 +29,8 @@ nlohmann::json without(nlohmann::json doc, const std::string& pointer);
 // The same model with its EPJ module's frame origin at O (no epj.module_origin): the module's
 // com, points and outline re-expressed from O, so the robot itself does not change.
 nlohmann::json without_module_origin(nlohmann::json doc);
+// The same model without its stops on the EPJ's opening (joint "epj").
+nlohmann::json without_opening_stops(nlohmann::json doc);
 
 // The prototype as text, with the value at `pointer` replaced by a raw literal (JSON that
 // nlohmann cannot produce, like 1e999 or NaN).

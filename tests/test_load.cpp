@@ -330,10 +330,7 @@ TEST(Load, UnknownJointName) {
 // A stop on the EPJ's joint (named "epj": 0 while shut, growing in its opening sense) may only
 // limit the opening; the switch at phi0 is its stop on the other side.
 TEST(Load, AStopOnTheEpjOnlyLimitsItsOpening) {
-  json doc = prototype_document();
-  json& existing = doc["stops"];  // the prototype's own opening stop, if it has one
-  for (std::size_t i = existing.size(); i-- > 0;)
-    if (existing[i]["joint"] == "epj") existing.erase(i);
+  json doc = test::without_opening_stops(prototype_document());  // in place of the prototype's own
   const bool clockwise = doc["epj"]["opens"] == "clockwise";
   const std::string open_side = clockwise ? "min" : "max", switch_side = clockwise ? "max" : "min";
   const double opening = clockwise ? -0.5 : 0.5;

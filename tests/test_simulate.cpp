@@ -406,19 +406,10 @@ struct Variant {
 
 const json& no_relock_prototype();
 
-// The prototype without its stops on the EPJ's opening: nothing keeps a module that does not
-// come back from swinging for the whole flight.
-json without_opening_stops(json doc) {
-  json& stops = doc["stops"];
-  for (std::size_t i = stops.size(); i-- > 0;)
-    if (stops[i]["joint"] == "epj") stops.erase(i);
-  return doc;
-}
-
 // A stop on the EPJ's joint ("epj") at `opening` rad beyond phi0, on its opening side, in place
 // of any the model has.
 json with_opening_stop(json doc, double opening) {
-  doc = without_opening_stops(std::move(doc));
+  doc = test::without_opening_stops(std::move(doc));
   const bool clockwise = doc["epj"]["opens"] == "clockwise";
   doc["stops"].push_back({{"name", "epj_opening"}, {"joint", "epj"}, {clockwise ? "min" : "max", clockwise ? -opening : opening},
                           {"lock", false}});
@@ -860,7 +851,7 @@ INSTANTIATE_TEST_SUITE_P(Variants, Prototype,
 // the edge of relocking, where the status turns on the last digits).
 const json& no_relock_prototype() {
   static const json doc = [] {
-    const json base = without_opening_stops(test::prototype_document());
+    const json base = test::without_opening_stops(test::prototype_document());
     const double k0 = base["epj"]["stiffness"].get<double>();
     auto with_factor = [&](double factor) {
       json d = base;
@@ -896,10 +887,6 @@ double max_opening(const Model& m, const Trajectory& tr) {
   return max;
 }
 
-bool has_event(const Result& r, const std::string& name) {
-  return std::any_of(r.events.begin(), r.events.end(), [&](const EventRecord& e) { return e.name == name; });
-}
-
 TEST(Simulate, TheModuleRestsOnAnEpjOpeningStopAndTheFlightIsRigid) {
   const Result open = simulate(model_from(no_relock_prototype()));
   ASSERT_EQ(open.status, Status::no_relock);
@@ -908,10 +895,10 @@ TEST(Simulate, TheModuleRestsOnAnEpjOpeningStopAndTheFlightIsRigid) {
   const Result& r = out.result;
   EXPECT_EQ(r.status, Status::no_relock) << r.message;
   EXPECT_NE(r.message.find("opening stop"), std::string::npos) << r.message;
-  EXPECT_TRUE(has_event(r, "stop:epj_opening"));
-  EXPECT_FALSE(has_event(r, "stop_release:epj_opening"));
-  EXPECT_FALSE(has_event(r, "epj_relock"));
-  EXPECT_TRUE(has_event(r, "rigid"));
+  EXPECT_NE(find_event(r, "stop:epj_opening"), nullptr);
+  EXPECT_EQ(find_event(r, "stop_release:epj_opening"), nullptr);
+  EXPECT_EQ(find_event(r, "epj_relock"), nullptr);
+  EXPECT_NE(find_event(r, "rigid"), nullptr);
   EXPECT_TRUE(std::isfinite(r.omega_final));
   EXPECT_TRUE(std::isnan(r.t_relock));
   EXPECT_LE(max_opening(m, out.trajectory), 0.5 + 1e-9);
@@ -923,11 +910,11 @@ TEST(Simulate, TheModuleRestsOnAnEpjOpeningStopAndTheFlightIsRigid) {
 // The calibrated prototype's own opening stop does that for the module that does not come back.
 TEST(Simulate, ThePrototypesOpeningStopHoldsAModuleThatDoesNotComeBack) {
   json doc = test::prototype_document();
-  ASSERT_NE(doc.dump(), without_opening_stops(doc).dump()) << "configs/prototype.json has no stop on the EPJ's opening";
+  ASSERT_NE(doc.dump(), test::without_opening_stops(doc).dump()) << "configs/prototype.json has no stop on the EPJ's opening";
   doc["epj"]["stiffness"] = no_relock_prototype()["epj"]["stiffness"];
   const Result r = simulate(model_from(doc));
   EXPECT_EQ(r.status, Status::no_relock) << r.message;
-  EXPECT_TRUE(has_event(r, "rigid"));
+  EXPECT_NE(find_event(r, "rigid"), nullptr);
   EXPECT_TRUE(std::isfinite(r.omega_final));
 }
 
@@ -937,8 +924,8 @@ TEST(Simulate, TheModuleBouncesOffAnEpjOpeningStopItIsPulledBackFrom) {
   for (double opening = 0.5; opening < 3.0; opening += 0.25) {
     const Model m = model_from(with_opening_stop(no_relock_prototype(), opening));
     const RunOutput out = run_with_trajectory(m);
-    if (!has_event(out.result, "stop_release:epj_opening")) continue;
-    EXPECT_TRUE(has_event(out.result, "stop:epj_opening"));
+    if (find_event(out.result, "stop_release:epj_opening") == nullptr) continue;
+    EXPECT_NE(find_event(out.result, "stop:epj_opening"), nullptr);
     EXPECT_LE(max_opening(m, out.trajectory), opening + 1e-9);
     EXPECT_LT(out.result.max_constraint_residual, 1e-9);
     return;
