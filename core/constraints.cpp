@@ -73,8 +73,9 @@ void rows_by_body(const Model& model, const RowLayout& layout, std::vector<std::
 
 namespace {
 
-// Row pair for "point of body b minus something": d(P)/dq and the centripetal term.
-void point_rows(const Rotations& R, const Eigen::VectorXd& v, int b, const Vec2& local, double sign, int row,
+// Row pair for "point of body b minus something": d(P)/dq and the centripetal term. Returns
+// the point's arm from the body's CoM in world axes.
+Vec2 point_rows(const Rotations& R, const Eigen::VectorXd& v, int b, const Vec2& local, double sign, int row,
                 ConstraintEval& out) {
   const Vec2 r = R.arm(b, local);
   const double w = v[3 * b + 2];
@@ -87,6 +88,7 @@ void point_rows(const Rotations& R, const Eigen::VectorXd& v, int b, const Vec2&
   const double centripetal = sign * -w * w;
   out.gamma[row] += centripetal * r.x();
   out.gamma[row + 1] += centripetal * r.y();
+  return r;
 }
 
 void angle_row(int parent, int child, double scale, int row, ConstraintEval& out) {
@@ -108,10 +110,9 @@ void evaluate_constraints(const Model& model, const Mode& mode, const RowLayout&
   out.gamma.setZero();
   int row = 0;
   for (const Joint& j : model.joints) {
-    point_rows(R, v, j.parent, j.parent_point, +1.0, row, out);
-    point_rows(R, v, j.child, j.child_point, -1.0, row, out);
-    out.c.segment<2>(row) = body_com(q, j.parent) + R.arm(j.parent, j.parent_point) - body_com(q, j.child) -
-                            R.arm(j.child, j.child_point);
+    const Vec2 parent_arm = point_rows(R, v, j.parent, j.parent_point, +1.0, row, out);
+    const Vec2 child_arm = point_rows(R, v, j.child, j.child_point, -1.0, row, out);
+    out.c.segment<2>(row) = body_com(q, j.parent) + parent_arm - body_com(q, j.child) - child_arm;
     row += 2;
   }
   for (const Coupling& cp : model.couplings) {
@@ -137,8 +138,8 @@ void evaluate_constraints(const Model& model, const Mode& mode, const RowLayout&
   }
   if (layout.foot_row >= 0) {
     const BodyPoint& f = model.foot.point;
-    point_rows(R, v, f.body, f.local, +1.0, layout.foot_row, out);
-    out.c.segment<2>(layout.foot_row) = body_com(q, f.body) + R.arm(f.body, f.local) - mode.foot_anchor;
+    const Vec2 foot_arm = point_rows(R, v, f.body, f.local, +1.0, layout.foot_row, out);
+    out.c.segment<2>(layout.foot_row) = body_com(q, f.body) + foot_arm - mode.foot_anchor;
   }
   for (std::size_t k = 0; k < model.contacts.size(); ++k) {
     const int r = layout.contact_row[k];
