@@ -1,6 +1,7 @@
 #include "nlopt_checked.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 
 namespace jumpsim::optim {
@@ -114,6 +115,27 @@ void Optimizer::set_stop(const StopCriteria& stop) { apply_stop(opt_, stop); }
 
 void Optimizer::set_initial_step(const std::vector<double>& dx) {
   check(nlopt_set_initial_step(opt_, dx.data()), "nlopt_set_initial_step", opt_);
+  own_step_ = true;
+}
+
+// NLopt's default initial step at x is a quarter of the bounds' range, or 3/4 of the distance
+// to the nearer bound when that is smaller: from a point a rounding error inside a bound (a
+// restart from a best point that converged onto it) the step is a rounding error too, and
+// Nelder-Mead refuses the flat simplex (NLOPT_FAILURE). So each step is kept at least
+// kMinStepFraction of its range; the simplex then goes inward from the bound.
+void Optimizer::set_step_for(const std::vector<double>& x) {
+  constexpr double kMinStepFraction = 1e-6;
+  check(nlopt_set_default_initial_step(opt_, x.data()), "nlopt_set_default_initial_step", opt_);
+  std::vector<double> dx(n_);
+  check(nlopt_get_initial_step(opt_, x.data(), dx.data()), "nlopt_get_initial_step", opt_);
+  std::vector<double> lower(n_), upper(n_);
+  check(nlopt_get_lower_bounds(opt_, lower.data()), "nlopt_get_lower_bounds", opt_);
+  check(nlopt_get_upper_bounds(opt_, upper.data()), "nlopt_get_upper_bounds", opt_);
+  for (unsigned i = 0; i < n_; ++i) {
+    const double range = upper[i] - lower[i];
+    if (std::isfinite(range) && range > 0) dx[i] = std::max(std::abs(dx[i]), kMinStepFraction * range);
+  }
+  check(nlopt_set_initial_step(opt_, dx.data()), "nlopt_set_initial_step", opt_);
 }
 
 void Optimizer::set_local(nlopt_algorithm local, const StopCriteria& stop) {
@@ -182,6 +204,7 @@ Outcome Optimizer::optimize(std::vector<double> x) {
   have_last_ = false;
   error_ = nullptr;
   double value = 0;
+  if (!own_step_) set_step_for(x);
   out.code = nlopt_optimize(opt_, x.data(), &value);
   if (error_) std::rethrow_exception(error_);
   // Forced stops and roundoff limits are outcomes to report; other failures are errors.

@@ -67,6 +67,8 @@ class Optimizer {
 
   void set_bounds(const std::vector<double>& lower, const std::vector<double>& upper);
   void set_stop(const StopCriteria& stop);
+  // Fixes the initial step; without it every optimize() takes NLopt's default at its start,
+  // kept off zero next to a bound (set_step_for).
   void set_initial_step(const std::vector<double>& dx);
   void set_local(nlopt_algorithm local, const StopCriteria& stop);
   // Minimises f; `constraints` inequality constraints g_i(x) <= tolerance.
@@ -81,6 +83,7 @@ class Optimizer {
   static double objective_trampoline(unsigned n, const double* x, double* grad, void* data);
   static void constraints_trampoline(unsigned m, double* result, unsigned n, const double* x, double* grad, void* data);
   double evaluate_at(const double* x);
+  void set_step_for(const std::vector<double>& x);
 
   nlopt_opt opt_ = nullptr;
   nlopt_opt local_ = nullptr;
@@ -92,6 +95,7 @@ class Optimizer {
   bool have_last_ = false;
   double last_f_ = 0;
   int evaluations_ = 0;
+  bool own_step_ = false;  // set_initial_step was called
   std::exception_ptr error_;
 };
 

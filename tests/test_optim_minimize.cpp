@@ -106,6 +106,34 @@ TEST(OptimMinimize, UnconstrainedOptimumOnABound) {
   EXPECT_NEAR(r.starts[0].x[0], 2.0, 1e-7);
 }
 
+// A start (or a restart from the best point) that sits a rounding error inside a bound: NLopt's
+// default initial step is 3/4 of the distance to that bound, which collapses Nelder-Mead's
+// simplex in that dimension (NLOPT_FAILURE, "simplex that was too small"). It happened on
+// the calibration continued from a fit with a parameter converged onto its bound.
+TEST(OptimMinimize, AStartARoundingErrorFromABoundStillSearches) {
+  for (const char* algorithm : {"LN_NELDERMEAD", "LN_SBPLX", "LN_COBYLA", "LN_BOBYQA"}) {
+    for (const double side : {-1.0, 1.0}) {
+      MinimizeSettings ms;
+      ms.search = box({{0.01, 0.03}, {-1, 1}}, algorithm);
+      const double bound = side < 0 ? 0.01 : 0.03;
+      ms.search.parameters[0].start = std::nextafter(bound, 0.02);  // one ulp inside
+      ms.search.parameters[1].start = 0.5;
+      ms.search.restarts = 2;
+      // The optimum is on the start's bound in x0 and inside in x1.
+      const MinimizeReport r = minimize(ms, [&](const std::vector<double>& x) {
+        Evaluation e;
+        e.objective = std::abs(x[0] - bound) + (x[1] - 0.25) * (x[1] - 0.25);
+        return e;
+      });
+      const StartReport& b = r.starts[0];
+      EXPECT_GT(b.code, 0) << algorithm << " side " << side << ": " << b.result;
+      EXPECT_NEAR(b.x[0], bound, 1e-6) << algorithm;
+      EXPECT_NEAR(b.x[1], 0.25, 1e-3) << algorithm;
+      EXPECT_GT(b.evaluations, 10) << algorithm;
+    }
+  }
+}
+
 // Many local minima; the global one is near x = -0.3.
 Evaluation wavy(const std::vector<double>& x) {
   Evaluation e;
