@@ -785,7 +785,7 @@ TEST_P(Prototype, FlightConservesMomentum) {
 
 // At the model's own tolerances, 1e-8: the defaults hold 1e-9 where the EPJ relocks within a
 // fraction of a millisecond of take-off, and 4.9e-9 in the opening_stop variant, whose module
-// swings open for 2.6 ms of integrated flight before it reaches its stop (fit of session 7;
+// swings open for 2.6 ms of integrated flight before it reaches its stop (the calibration of 2026-12-16;
 // atol_velocity 3e-9 instead of 1e-8 would hold 1e-9 there at 27 % more steps for the
 // prototype's jump). The 1e-9 of the physics is the test above, at tighter tolerances.
 TEST_P(Prototype, FlightConservesMomentumAtTheModelTolerances) {
@@ -934,7 +934,7 @@ TEST(Simulate, TheModuleBouncesOffAnEpjOpeningStopItIsPulledBackFrom) {
     // The stop is hit at the root of its armed guard (d = 0). Right after the release its guard
     // is disarmed, d + kPenetration, until the module is kArmDistance clear: a module that
     // leaves the stop with next to no force (here it reaches the stop at the end of its swing)
-    // may sink into that band (4.6e-9 rad on the fit of session 7) and come back without an
+    // may sink into that band (4.6e-9 rad on the calibration of 2026-12-16) and come back without an
     // event, which is the guards' documented resolution, not a missed hit.
     EXPECT_LE(max_opening(m, out.trajectory), opening + kPenetration);
     EXPECT_LT(out.result.max_constraint_residual, 1e-9);
