@@ -67,16 +67,22 @@ bool needs_forces(const Mode& mode) {
 
 }  // namespace
 
-void evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
-                     double* g) {
+namespace {
+
+// Fills g from the constraint forces `lambda` (null: the forces could not be solved, and the
+// force guards are off); returns the smallest magnitude of a guard computed from them.
+double fill_guards(const Workspace& ws, const HybridState& h, double t, const Rotations& R, const Eigen::VectorXd& q,
+                   const Eigen::VectorXd& v, const double* lambda, double* g) {
   const Model& m = *ws.model;
   const GuardTable gt = guard_table(m);
   const Mode& mode = ws.mode;
   const RowLayout& L = ws.layout;
-  const Rotations R(q);
-  bool forces_ok = true;
-  if (needs_forces(mode)) forces_ok = solve_constraint_forces(ws, R, q, v);
-  auto force = [&](int row) { return forces_ok ? ws.lambda[row] : kOff; };
+  double closest = HUGE_VAL;
+  auto from_forces = [&](double value) {
+    closest = std::min(closest, std::abs(value));
+    return value;
+  };
+  auto force = [&](int row) { return lambda ? from_forces(lambda[row]) : kOff; };
 
   switch (mode.epj) {
     case EpjState::shut:
@@ -101,15 +107,31 @@ void evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eigen:
     }
   }
   if (mode.foot_pinned) {
-    const double tangential = force(L.foot_row), normal = force(L.foot_row + 1);
+    const double tangential = lambda ? lambda[L.foot_row] : kOff, normal = force(L.foot_row + 1);
     g[gt.foot] = normal;
-    g[gt.slip_forward] = m.foot.mu * normal - tangential;
-    g[gt.slip_backward] = m.foot.mu * normal + tangential;
+    g[gt.slip_forward] = lambda ? from_forces(m.foot.mu * normal - tangential) : kOff;
+    g[gt.slip_backward] = lambda ? from_forces(m.foot.mu * normal + tangential) : kOff;
   } else {
     g[gt.foot] = distance_guard(height(R, q, m.foot.point), h.armed[gt.foot]);
     g[gt.slip_forward] = g[gt.slip_backward] = kOff;
   }
   g[gt.apex] = h.airborne ? momentum(m, q, v).com_velocity.y() : kOff;
+  return closest;
+}
+
+}  // namespace
+
+void evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
+                     double* g, const Eigen::VectorXd* step_forces) {
+  const Rotations R(q);
+  if (!needs_forces(ws.mode)) {
+    fill_guards(ws, h, t, R, q, v, nullptr, g);
+    return;
+  }
+  // Forces far from zero decide the guards' signs as well as the exact ones would.
+  if (step_forces && fill_guards(ws, h, t, R, q, v, step_forces->data(), g) > kStepForceMargin) return;
+  const bool solved = solve_constraint_forces(ws, R, q, v);
+  fill_guards(ws, h, t, R, q, v, solved ? ws.lambda.data() : nullptr, g);
 }
 
 namespace {
@@ -135,12 +157,9 @@ void rearm_guards(const Workspace& ws, HybridState& h, const Eigen::VectorXd& q)
   for_each_distance_guard(ws, q, [&](int g, double d) { h.armed[g] = d >= kArmDistance; });
 }
 
-void arm_risen_guards(const Workspace& ws, HybridState& h, const Eigen::VectorXd& q) {
-  // Guards that are not distance guards are always marked armed: all armed, nothing to do.
-  if (std::find(h.armed.begin(), h.armed.end(), 0) == h.armed.end()) return;
-  for_each_distance_guard(ws, q, [&](int g, double d) {
-    if (!h.armed[g] && d >= kArmDistance) h.armed[g] = 1;
-  });
+void arm_risen_guards(HybridState& h, const double* guards) {
+  for (std::size_t g = 0; g < h.armed.size(); ++g)
+    if (!h.armed[g] && guards[g] >= kArmDistance + kPenetration) h.armed[g] = 1;
 }
 
 bool is_observer(const Workspace& ws, int g) { return g == guard_table(*ws.model).apex; }

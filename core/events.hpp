@@ -42,6 +42,7 @@ namespace jumpsim {
 
 constexpr double kArmDistance = 1e-6;   // m or rad
 constexpr double kPenetration = 1e-8;   // m or rad
+constexpr double kStepForceMargin = 1e-3;  // N or N m
 
 struct GuardTable {
   int epj = 0;
@@ -64,17 +65,26 @@ struct HybridState {
   std::string message;
 };
 
-// Guard values at (t, q, v). Solves the dynamics when a guard needs a constraint force.
+// Guard values at (t, q, v). Solves for the constraint forces when a guard needs one, unless
+// step_forces is given and every guard computed from it is farther than kStepForceMargin
+// from zero. step_forces are the forces of the right-hand side CVODE evaluated last at this
+// t: at a step's end, those of the step's predicted state, which differ from the forces at
+// the corrected state (q, v) by the forces' sensitivity times the corrector's correction,
+// of the order of the integration tolerance (at most ~1e-9 N on the prototype, see
+// tests/test_events.cpp). So such a guard has the exact guard's sign, and a guard close to
+// zero, where the sign and the root search need the exact value, is solved for. This saves
+// one constraint solve per step while something touches the ground.
 void evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
-                     double* out);
+                     double* out, const Eigen::VectorXd* step_forces = nullptr);
 
 // Arms every distance guard of the current mode whose distance is clear of zero and
 // disarms the others (after a reset, or at the start).
 void rearm_guards(const Workspace& ws, HybridState& h, const Eigen::VectorXd& q);
 
-// Arms the disarmed distance guards whose distance has reached kArmDistance at q (the end of
-// an integration step); armed guards stay armed.
-void arm_risen_guards(const Workspace& ws, HybridState& h, const Eigen::VectorXd& q);
+// Arms the disarmed distance guards whose distance has reached kArmDistance, from the guard
+// values at the end of an integration step (evaluate_guards: a disarmed guard's value is
+// d + kPenetration); armed guards stay armed.
+void arm_risen_guards(HybridState& h, const double* guards);
 
 // The guard that only observes: the apex. It changes neither the mode nor the state, so
 // integration carries on without a restart.

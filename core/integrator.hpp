@@ -33,11 +33,14 @@ struct Integrator {
   SUNNonlinearSolver nls = nullptr;
   bool initialized = false;
   std::vector<int> roots;
+  std::vector<double> guards;  // the guard values root_fn computed last, at guards_time
+  double guards_time = 0;
   int n = 0;
   bool bdf = false;
   double proj_tol = 1e-12;
   struct Workspace* ws = nullptr;
   HybridState* hybrid = nullptr;  // of the run in progress, for the guards
+  bool exact_force_guards = false;  // of the run in progress (SimulationOptions)
   std::string last_error;         // CVODE's own message for the last failure (never printed by CVODE)
 
   ~Integrator() {

@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -46,10 +47,15 @@ void load_state(Workspace& ws, const double* y) {
   ws.v = Eigen::Map<const Eigen::VectorXd>(y + ws.n, ws.n);
 }
 
-int rhs(realtype, N_Vector y, N_Vector ydot, void* user) {
+int rhs(realtype t, N_Vector y, N_Vector ydot, void* user) {
   Workspace& ws = workspace_of(user);
   load_state(ws, N_VGetArrayPointer(y));
-  if (!solve_dynamics(ws, ws.q, ws.v)) return 1;  // recoverable: CVODE retries with a smaller step
+  if (!solve_dynamics(ws, ws.q, ws.v)) {
+    ws.step_lambda_time = std::numeric_limits<double>::quiet_NaN();
+    return 1;  // recoverable: CVODE retries with a smaller step
+  }
+  ws.step_lambda = ws.lambda;
+  ws.step_lambda_time = t;
   double* out = N_VGetArrayPointer(ydot);
   Eigen::Map<Eigen::VectorXd>(out, ws.n) = ws.v;
   Eigen::Map<Eigen::VectorXd>(out + ws.n, ws.n) = ws.a;
@@ -58,9 +64,14 @@ int rhs(realtype, N_Vector y, N_Vector ydot, void* user) {
 }
 
 int root_fn(realtype t, N_Vector y, realtype* g, void* user) {
-  Workspace& ws = workspace_of(user);
+  Integrator& I = *static_cast<Integrator*>(user);
+  Workspace& ws = *I.ws;
   load_state(ws, N_VGetArrayPointer(y));
-  evaluate_guards(ws, *static_cast<Integrator*>(user)->hybrid, t, ws.q, ws.v, g);
+  // CVODE evaluates the guards at a step's end right after that step's last right-hand side.
+  const bool reuse = t == ws.step_lambda_time && !I.exact_force_guards;
+  evaluate_guards(ws, *I.hybrid, t, ws.q, ws.v, g, reuse ? &ws.step_lambda : nullptr);
+  std::copy(g, g + I.guards.size(), I.guards.begin());  // for the arming at the step's end
+  I.guards_time = t;
   return 0;
 }
 
@@ -118,6 +129,7 @@ void create_integrator(Workspace& ws, const Model& m) {
   if (bdf) check(CVodeSetProjFn(I.mem, project_fn), "CVodeSetProjFn");
   const GuardTable gt = guard_table(m);
   I.roots.assign(gt.count, 0);
+  I.guards.assign(gt.count, 0.0);
   check(CVodeRootInit(I.mem, gt.count, root_fn), "CVodeRootInit");
   std::vector<int> direction(gt.count, -1);  // every guard fires on a decreasing crossing
   check(CVodeSetRootDirection(I.mem, direction.data()), "CVodeSetRootDirection");
@@ -248,8 +260,11 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
     configure(I, m_, opt_.tolerance_scale);
     I.initialized = true;
   }
+  ws_.step_lambda_time = std::numeric_limits<double>::quiet_NaN();  // forces of the phase before
   check(CVodeReInit(I.mem, t, I.y), "CVodeReInit");
+  I.guards_time = std::numeric_limits<double>::quiet_NaN();
   I.hybrid = &h_;
+  I.exact_force_guards = opt_.exact_force_guards;
   const double t_max = m_.solver.t_max;
   // Adams leaves the constraints to drift between events; a long integrated flight (the EPJ
   // still open, no relock before landing) would drift past the 1e-9 m the results promise.
@@ -314,7 +329,9 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
       return !h_.terminal;
     }
     // CV_SUCCESS or CV_TSTOP_RETURN: the end of a step.
-    arm_risen_guards(ws_, h_, q);
+    // CVODE's root check at the step's end evaluated the guards at (t, q, v).
+    if (I.guards_time != t) evaluate_guards(ws_, h_, t, q, v, I.guards.data());
+    arm_risen_guards(h_, I.guards.data());
     sample_until(t, true);
     if (watch_drift && t >= next_drift_check && t < t_max) {
       next_drift_check = t + kDriftCheck;
@@ -328,6 +345,7 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
         r_.rhs_evaluations += nfe;
         Eigen::Map<Eigen::VectorXd>(y, ws_.n) = q;
         Eigen::Map<Eigen::VectorXd>(y + ws_.n, ws_.n) = v;
+        ws_.step_lambda_time = std::numeric_limits<double>::quiet_NaN();
         check(CVodeReInit(I.mem, t, I.y), "CVodeReInit");
       }
       continue;

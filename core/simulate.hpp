@@ -11,6 +11,10 @@ namespace jumpsim {
 struct SimulationOptions {
   TrajectoryWriter* trajectory = nullptr;  // samples every Model::outputs.trajectory_step and at each event
   double tolerance_scale = 1.0;            // multiplies rtol and atol (convergence studies)
+  // Solve for the constraint forces at every step's end instead of reusing the step's own
+  // when the force guards are clear of zero (see evaluate_guards); for the tests that
+  // compare the two.
+  bool exact_force_guards = false;
 };
 
 // Runs one jump from the model's assembled initial pose. Reuses ws (and its CVODE memory)

@@ -11,10 +11,20 @@ namespace {
 double* data(N_Vector v) { return NV_DATA_S(v); }
 long length(N_Vector v) { return static_cast<long>(NV_LENGTH_S(v)); }
 
+// The element-wise loops are compiled twice, for AVX2 and for the baseline x86-64 (SSE2),
+// and the loader picks one for the CPU. AVX2 without FMA: the same operations on each
+// element, so the same results bit for bit (no reductions are vectorised: their summation
+// order stays the sequential one).
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define JUMPSIM_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define JUMPSIM_VECTOR_CLONES
+#endif
+
 // SUNDIALS' special cases a = b and a = -b factor the coefficient out, which rounds
 // differently from a x + b y; every other case (a or b = +-1, x or y aliasing z) is
 // a x + b y exactly.
-void linear_sum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z) {
+JUMPSIM_VECTOR_CLONES void linear_sum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z) {
   const double *xd = data(x), *yd = data(y);
   double* zd = data(z);
   const long n = length(x);
@@ -26,7 +36,7 @@ void linear_sum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z) {
     for (long i = 0; i < n; ++i) zd[i] = a * xd[i] + b * yd[i];
 }
 
-void scale(realtype c, N_Vector x, N_Vector z) {
+JUMPSIM_VECTOR_CLONES void scale(realtype c, N_Vector x, N_Vector z) {
   const double* xd = data(x);
   double* zd = data(z);
   for (long i = 0, n = length(x); i < n; ++i) zd[i] = c * xd[i];
@@ -99,7 +109,7 @@ realtype minimum(N_Vector x) {
 
 // z = c0 X0 + sum c_i X_i, accumulated vector by vector (SUNDIALS' fallback: a scale, then
 // one linear sum per further vector).
-int linear_combination(int nvec, realtype* c, N_Vector* X, N_Vector z) {
+JUMPSIM_VECTOR_CLONES int linear_combination(int nvec, realtype* c, N_Vector* X, N_Vector z) {
   double* zd = data(z);
   const long n = length(z);
   const double* x0 = data(X[0]);
@@ -112,7 +122,7 @@ int linear_combination(int nvec, realtype* c, N_Vector* X, N_Vector z) {
 }
 
 // Z_i = a_i x + Y_i.
-int scale_add_multi(int nvec, realtype* a, N_Vector x, N_Vector* Y, N_Vector* Z) {
+JUMPSIM_VECTOR_CLONES int scale_add_multi(int nvec, realtype* a, N_Vector x, N_Vector* Y, N_Vector* Z) {
   const double* xd = data(x);
   const long n = length(x);
   for (int i = 0; i < nvec; ++i) {

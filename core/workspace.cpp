@@ -2,6 +2,8 @@
 
 #include "integrator.hpp"
 
+#include <limits>
+
 namespace jumpsim {
 
 Workspace::Workspace(const Model& m) : model(nullptr), n(0) { bind(m); }
@@ -31,6 +33,8 @@ void Workspace::set_mode(const Mode& new_mode) {
   constraints.c.resize(m);
   constraints.gamma.resize(m);
   lambda.resize(m);
+  step_lambda.resize(m);
+  step_lambda_time = std::numeric_limits<double>::quiet_NaN();
   row_scratch.resize(m);
   A.resize(m, m);
   inv_pivot.resize(m);

@@ -42,6 +42,10 @@ struct Workspace {
   Eigen::VectorXd inv_pivot;  // 1 / L(i, i)
   std::vector<std::vector<int>> rows_of_body;  // sparsity of J in this mode
   double dissipation = 0;  // W, from the last dynamics evaluation
+  // The constraint forces of CVODE's last right-hand side and its time (NaN: none in this
+  // mode), for the guards at the end of the same step (evaluate_guards).
+  Eigen::VectorXd step_lambda;
+  double step_lambda_time = 0;
 
   std::unique_ptr<Integrator> integrator;
 };

@@ -80,10 +80,10 @@ TEST(Events, AGuardArmsOnceItsPointHasRisenClear) {
   rearm_guards(box.ws, box.h, box.m.initial_q);
   // The bottom right corner, 8 cm right of the foot, rises by 0.08 theta.
   const Eigen::VectorXd low = tilted(box.m, 0.5 * kArmDistance / 0.08), high = tilted(box.m, 1.5 * kArmDistance / 0.08);
-  arm_risen_guards(box.ws, box.h, low);
+  arm_risen_guards(box.h, box.guards(low));
   EXPECT_FALSE(box.h.armed[box.contact(1)]) << "armed at " << box.height(low, 1) << " m";
   EXPECT_NEAR(box.guards(low)[box.contact(1)], box.height(low, 1) + kPenetration, 1e-15);
-  arm_risen_guards(box.ws, box.h, high);
+  arm_risen_guards(box.h, box.guards(high));
   EXPECT_TRUE(box.h.armed[box.contact(1)]) << "not armed at " << box.height(high, 1) << " m";
   EXPECT_NEAR(box.guards(high)[box.contact(1)], box.height(high, 1), 1e-15);
   EXPECT_FALSE(box.h.armed[box.contact(0)]);  // the left corner went down, not up
@@ -96,11 +96,37 @@ TEST(Events, ArmingNeverDisarmsOnlyAResetDoes) {
   ASSERT_TRUE(box.h.armed[box.contact(1)]);
   // Back down to the ground: an armed guard stays armed, so the touchdown is found at d = 0.
   const Eigen::VectorXd q = box.m.initial_q;
-  arm_risen_guards(box.ws, box.h, q);
+  arm_risen_guards(box.h, box.guards(q));
   EXPECT_TRUE(box.h.armed[box.contact(1)]);
   EXPECT_NEAR(box.guards(q)[box.contact(1)], box.height(q, 1), 1e-15);
   rearm_guards(box.ws, box.h, q);  // what follows a reset
   EXPECT_FALSE(box.h.armed[box.contact(1)]);
+}
+
+// At a step's end the guards reuse the forces of the step's own right-hand side, unless a
+// guard computed from them is within kStepForceMargin of zero: then they solve for the forces
+// at the state itself.
+TEST(Events, GuardsUseTheStepsForcesOnlyWhenTheyAreClearOfZero) {
+  Box box;
+  const Eigen::VectorXd q = box.m.initial_q;
+  rearm_guards(box.ws, box.h, q);
+  const double* at_q = box.guards(q);
+  const std::vector<double> exact(at_q, at_q + box.gt.count);
+  const Eigen::VectorXd forces = box.ws.lambda;
+  const int normal = box.ws.layout.foot_row + 1;
+  ASSERT_TRUE(box.ws.mode.foot_pinned);
+  ASSERT_GT(forces[normal], 100 * kStepForceMargin) << "the box must stand on its foot";
+
+  Eigen::VectorXd nearby = forces;
+  nearby[normal] += 1e-6;
+  evaluate_guards(box.ws, box.h, 0.0, q, Eigen::VectorXd::Zero(3), box.g.data(), &nearby);
+  EXPECT_EQ(box.g[box.gt.foot], nearby[normal]) << "forces clear of zero are used as they are";
+  EXPECT_NE(box.g[box.gt.foot], exact[box.gt.foot]);
+
+  Eigen::VectorXd near_zero = forces;
+  near_zero[normal] = 0.5 * kStepForceMargin;
+  evaluate_guards(box.ws, box.h, 0.0, q, Eigen::VectorXd::Zero(3), box.g.data(), &near_zero);
+  for (int g = 0; g < box.gt.count; ++g) EXPECT_EQ(box.g[g], exact[g]) << "guard " << g << ": a guard near zero is solved for";
 }
 
 }  // namespace

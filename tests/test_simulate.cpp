@@ -841,6 +841,30 @@ TEST_P(Prototype, OmegaFinalConvergesWithTheTolerances) {
   EXPECT_LT(std::abs(a.omega_final - b.omega_final), 1e-6) << a.omega_final << " vs " << b.omega_final;
 }
 
+// The guards at a step's end reuse the step's own constraint forces while they are clear of
+// zero (evaluate_guards); solving for them at every step's end instead finds the same events.
+TEST_P(Prototype, ReusingTheStepsForcesFindsTheEventsOfTheExactGuards) {
+  SimulationOptions exact;
+  exact.exact_force_guards = true;
+  const Result& a = result();
+  const Result b = simulate(model(), exact);
+  ASSERT_EQ(a.events.size(), b.events.size());
+  double worst_time = 0;
+  for (std::size_t i = 0; i < a.events.size(); ++i) {
+    EXPECT_EQ(a.events[i].name, b.events[i].name);
+    worst_time = std::max(worst_time, std::abs(a.events[i].t - b.events[i].t));
+  }
+  EXPECT_EQ(a.status, b.status);
+  EXPECT_EQ(a.steps, b.steps);
+  RecordProperty("event_time_change", format_number(worst_time));
+  RecordProperty("omega_final_change", format_number(std::abs(a.omega_final - b.omega_final)));
+  EXPECT_LE(worst_time, 1e-15);
+  if (std::isfinite(a.omega_final)) {
+    EXPECT_NEAR(a.omega_final, b.omega_final, 1e-12);
+  }
+  EXPECT_NEAR(a.jump_distance, b.jump_distance, 1e-12);
+}
+
 INSTANTIATE_TEST_SUITE_P(Variants, Prototype,
                          ::testing::Values("as_configured", "epj_disabled", "stiffness_x0_5", "stiffness_x1_2", "high_friction",
                                            "opening_stop", "epj_disabled_high_friction"),
