@@ -23,9 +23,12 @@ namespace {
 // exits of the triangular loops cost as much as the arithmetic. M = 0: any size.
 constexpr int kFixedRows = 16;
 
-// A (upper triangle, column-major m x m) = U^T U in place; inv_pivot = 1 / U(i, i).
+// A (upper triangle, column-major m x m) = U^T D U in place: U unit upper triangular in the
+// strict upper triangle, inv_pivot = 1 / D. No square roots, and the one division per column
+// is needed only by the next column's diagonal, so it overlaps that column's other entries
+// (a Cholesky factor's square root and division lie on the critical path of every column).
 template <int M>
-bool cholesky(double* U, double* inv_pivot, int rows) {
+bool ldlt(double* U, double* inv_pivot, int rows) {
   const int m = M > 0 ? M : rows;
   double max_diagonal = 0, min_pivot = HUGE_VAL;
   for (int i = 0; i < m; ++i) max_diagonal = std::max(max_diagonal, U[i + i * m]);
@@ -33,55 +36,58 @@ bool cholesky(double* U, double* inv_pivot, int rows) {
   for (int j = 0; j < m; ++j) {
     double* uj = U + j * m;
 #pragma GCC unroll 16
-    for (int i = 0; i < j; ++i) {  // U(i, j) = (A(i, j) - sum_k<i U(k, i) U(k, j)) / U(i, i)
+    for (int i = 0; i < j; ++i) {  // w_i = D_i U(i, j) = A(i, j) - sum_k<i U(k, i) w_k
       const double* ui = U + i * m;
       double s = uj[i];
 #pragma GCC unroll 16
       for (int k = 0; k < i; ++k) s -= ui[k] * uj[k];
-      uj[i] = s * inv_pivot[i];
+      uj[i] = s;
     }
-    double d = uj[j];
+    double d = uj[j];  // D_j = A(j, j) - sum_k<j w_k^2 / D_k
 #pragma GCC unroll 16
-    for (int k = 0; k < j; ++k) d -= uj[k] * uj[k];
+    for (int k = 0; k < j; ++k) {
+      const double u = uj[k] * inv_pivot[k];
+      d -= u * uj[k];
+      uj[k] = u;
+    }
     if (!(d > 0)) return false;
     min_pivot = std::min(min_pivot, d);
-    const double u = std::sqrt(d);
-    uj[j] = u;
-    inv_pivot[j] = 1.0 / u;
+    inv_pivot[j] = 1.0 / d;
   }
   // Dependent rows show up as a vanishing pivot.
   return min_pivot > 1e-13 * max_diagonal;
 }
 
-// x <- (U^T U)^-1 x.
+// x <- (U^T D U)^-1 x.
 template <int M>
 void solve(const double* U, const double* inv_pivot, int rows, double* x) {
   const int m = M > 0 ? M : rows;
 #pragma GCC unroll 16
-  for (int i = 0; i < m; ++i) {  // U^T y = x
+  for (int i = 0; i < m; ++i) {  // U^T y = x, then y <- D^-1 y
     const double* ui = U + i * m;
     double s = x[i];
 #pragma GCC unroll 16
     for (int k = 0; k < i; ++k) s -= ui[k] * x[k];
-    x[i] = s * inv_pivot[i];
+    x[i] = s;
   }
+#pragma GCC unroll 16
+  for (int i = 0; i < m; ++i) x[i] *= inv_pivot[i];
 #pragma GCC unroll 16
   for (int i = m - 1; i >= 0; --i) {  // U x = y, column by column
     const double* ui = U + i * m;
-    x[i] *= inv_pivot[i];
 #pragma GCC unroll 16
     for (int k = 0; k < i; ++k) x[k] -= ui[k] * x[i];
   }
 }
 
 template <int... Sizes>
-bool cholesky_dispatch(std::integer_sequence<int, Sizes...>, double* U, double* inv_pivot, int m) {
+bool ldlt_dispatch(std::integer_sequence<int, Sizes...>, double* U, double* inv_pivot, int m) {
   bool ok = false;
-  const bool fixed = ((m == Sizes + 1 && (ok = cholesky<Sizes + 1>(U, inv_pivot, m), true)) || ...);
-  return fixed ? ok : cholesky<0>(U, inv_pivot, m);
+  const bool fixed = ((m == Sizes + 1 && (ok = ldlt<Sizes + 1>(U, inv_pivot, m), true)) || ...);
+  return fixed ? ok : ldlt<0>(U, inv_pivot, m);
 }
-bool cholesky_any_size(double* U, double* inv_pivot, int m) {
-  return cholesky_dispatch(std::make_integer_sequence<int, kFixedRows>(), U, inv_pivot, m);
+bool ldlt_any_size(double* U, double* inv_pivot, int m) {
+  return ldlt_dispatch(std::make_integer_sequence<int, kFixedRows>(), U, inv_pivot, m);
 }
 
 template <int... Sizes>
@@ -92,10 +98,10 @@ void solve_any_size(const double* U, const double* inv_pivot, int m, double* x) 
   solve_dispatch(std::make_integer_sequence<int, kFixedRows>(), U, inv_pivot, m, x);
 }
 
-// A = J M^-1 J^T, factorised in place as A = U^T U (U = L^T upper triangular, column i of U
-// holding row i of L, so that every inner product runs over contiguous memory); ws.inv_pivot
-// gets 1 / U(i, i). M is block-diagonal per body and a row touches at most four bodies, so A
-// is summed body by body over the rows that involve each.
+// A = J M^-1 J^T, factorised in place as A = U^T D U (U = L^T unit upper triangular, column i
+// of U holding row i of L, so that every inner product runs over contiguous memory);
+// ws.inv_pivot gets 1 / D(i, i). M is block-diagonal per body and a row touches at most four
+// bodies, so A is summed body by body over the rows that involve each.
 bool factorize(Workspace& ws) {
   const int m = ws.layout.rows;
   if (m == 0) return true;
@@ -117,7 +123,7 @@ bool factorize(Workspace& ws) {
       }
     }
   }
-  return cholesky_any_size(U, ws.inv_pivot.data(), m);
+  return ldlt_any_size(U, ws.inv_pivot.data(), m);
 }
 
 // x <- A^-1 x with the factorisation of the last factorize().

@@ -38,8 +38,8 @@ struct Workspace {
   Eigen::VectorXd inv_mass;  // diagonal of M^-1
   ConstraintEval constraints;
   Eigen::VectorXd q, v, f, a, lambda, dq, row_scratch;
-  Eigen::MatrixXd A;          // J M^-1 J^T, then its Cholesky factor L^T in the upper triangle
-  Eigen::VectorXd inv_pivot;  // 1 / L(i, i)
+  Eigen::MatrixXd A;          // J M^-1 J^T, then its factor L^T of L D L^T in the strict upper triangle
+  Eigen::VectorXd inv_pivot;  // 1 / D(i, i)
   std::vector<std::vector<int>> rows_of_body;  // sparsity of J in this mode
   double dissipation = 0;  // W, from the last dynamics evaluation
   // The constraint forces of CVODE's last right-hand side and its time (NaN: none in this
