@@ -36,11 +36,13 @@ std::string write_study(const TempDir& dir, json optimize, json output = nullptr
   return dir.write("study.json", s.dump(2));
 }
 
-double omega_final_at(const std::vector<Override>& set) {
+Result result_at(const std::vector<Override>& set) {
   json doc = test::prototype_document();
   for (const Override& o : set) apply_override(doc, o, "prototype.json");
-  return simulate(load_model(doc, "prototype.json")).omega_final;
+  return simulate(load_model(doc, "prototype.json"));
 }
+
+double omega_final_at(const std::vector<Override>& set) { return result_at(set).omega_final; }
 
 TEST(OptimCli, ZeroCrossingOfTheRealModel) {
   TempDir dir;
@@ -251,7 +253,11 @@ TEST(OptimEvaluate, BatchInOrderWithStatusesAndSameForAnyThreads) {
   EXPECT_EQ(one[1].status, sweep::kInvalidModel);
   EXPECT_FALSE(one[1].simulated);
   EXPECT_NE(one[1].message.find("/epj/stiffness"), std::string::npos);
-  EXPECT_EQ(one[3].status, "no_relock");
+  // A physical failure (which one depends on the calibration: no_relock or slip), passed on
+  // as the simulation's own status.
+  EXPECT_NE(one[3].status, "ok");
+  EXPECT_TRUE(one[3].simulated);
+  EXPECT_EQ(one[3].status, status_name(result_at({{"/epj/stiffness", 10 * k0}}).status));
   EXPECT_EQ(one[2].status, "ok");
   EXPECT_NE(one[0].result.omega_final, one[2].result.omega_final);  // the stiffness matters
   for (std::size_t i = 0; i < 4; ++i) {
