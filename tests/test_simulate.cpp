@@ -902,6 +902,9 @@ TEST(Simulate, NoRelockFlightStaysOnTheConstraints) {
   const Result r = simulate(model_from(no_relock_prototype()));
   ASSERT_EQ(r.status, Status::no_relock) << r.message;
   ASSERT_GT(r.t_land - r.t_takeoff, 0.3);
+  RecordProperty("stiffness", format_number(no_relock_prototype()["epj"]["stiffness"].get<double>()));
+  RecordProperty("max_constraint_residual", format_number(r.max_constraint_residual));
+  RecordProperty("steps", static_cast<int>(r.steps));
   EXPECT_LT(r.max_constraint_residual, 1e-9);
   EXPECT_LT(r.energy_drift, 1e-7 * r.energy_stored);
 }
