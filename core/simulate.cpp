@@ -102,6 +102,13 @@ void keep_error(int, const char* module, const char* function, char* msg, void* 
   static_cast<Integrator*>(user)->last_error = std::string(module) + "." + function + ": " + msg;
 }
 
+// Restarts CVODE at (t, I.y), for a new phase or a state projected back onto the manifold.
+// What it computed before (the last right-hand side's forces, the guard values) is stale.
+void restart(Integrator& I, Workspace& ws, double t) {
+  ws.step_lambda_time = I.guards_time = std::numeric_limits<double>::quiet_NaN();
+  check(CVodeReInit(I.mem, t, I.y), "CVodeReInit");
+}
+
 // One-time CVODE set-up for this workspace's model (the sizes never change).
 void create_integrator(Workspace& ws, const Model& m) {
   auto integ = std::make_unique<Integrator>();
@@ -260,9 +267,7 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
     configure(I, m_, opt_.tolerance_scale);
     I.initialized = true;
   }
-  ws_.step_lambda_time = std::numeric_limits<double>::quiet_NaN();  // forces of the phase before
-  check(CVodeReInit(I.mem, t, I.y), "CVodeReInit");
-  I.guards_time = std::numeric_limits<double>::quiet_NaN();
+  restart(I, ws_, t);
   I.hybrid = &h_;
   I.exact_force_guards = opt_.exact_force_guards;
   const double t_max = m_.solver.t_max;
@@ -345,8 +350,7 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
         r_.rhs_evaluations += nfe;
         Eigen::Map<Eigen::VectorXd>(y, ws_.n) = q;
         Eigen::Map<Eigen::VectorXd>(y + ws_.n, ws_.n) = v;
-        ws_.step_lambda_time = std::numeric_limits<double>::quiet_NaN();
-        check(CVodeReInit(I.mem, t, I.y), "CVodeReInit");
+        restart(I, ws_, t);
       }
       continue;
     }
