@@ -14,7 +14,10 @@ long length(N_Vector v) { return static_cast<long>(NV_LENGTH_S(v)); }
 // The element-wise loops are compiled twice, for AVX2 and for the baseline x86-64 (SSE2),
 // and the loader picks one for the CPU. AVX2 without FMA: the same operations on each
 // element, so the same results bit for bit (no reductions are vectorised: their summation
-// order stays the sequential one).
+// order stays the sequential one). `GCC ivdep`: CVODE passes the same vector as input and
+// output (the predictor's z = x + y with z = x) but never partly overlapping ones, so the
+// loops carry no dependence; without it GCC falls back to its scalar loop whenever z
+// is the same vector as an input (its run-time overlap check cannot tell the two apart).
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 #define JUMPSIM_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
 #else
@@ -28,17 +31,22 @@ JUMPSIM_VECTOR_CLONES void linear_sum(realtype a, N_Vector x, realtype b, N_Vect
   const double *xd = data(x), *yd = data(y);
   double* zd = data(z);
   const long n = length(x);
-  if (a == b)
+  if (a == b) {
+#pragma GCC ivdep
     for (long i = 0; i < n; ++i) zd[i] = a * (xd[i] + yd[i]);
-  else if (a == -b)
+  } else if (a == -b) {
+#pragma GCC ivdep
     for (long i = 0; i < n; ++i) zd[i] = a * (xd[i] - yd[i]);
-  else
+  } else {
+#pragma GCC ivdep
     for (long i = 0; i < n; ++i) zd[i] = a * xd[i] + b * yd[i];
+  }
 }
 
 JUMPSIM_VECTOR_CLONES void scale(realtype c, N_Vector x, N_Vector z) {
   const double* xd = data(x);
   double* zd = data(z);
+#pragma GCC ivdep
   for (long i = 0, n = length(x); i < n; ++i) zd[i] = c * xd[i];
 }
 
@@ -113,9 +121,11 @@ JUMPSIM_VECTOR_CLONES int linear_combination(int nvec, realtype* c, N_Vector* X,
   double* zd = data(z);
   const long n = length(z);
   const double* x0 = data(X[0]);
+#pragma GCC ivdep
   for (long j = 0; j < n; ++j) zd[j] = c[0] * x0[j];
   for (int i = 1; i < nvec; ++i) {
     const double* xd = data(X[i]);
+#pragma GCC ivdep
     for (long j = 0; j < n; ++j) zd[j] = c[i] * xd[j] + zd[j];
   }
   return 0;
@@ -128,6 +138,7 @@ JUMPSIM_VECTOR_CLONES int scale_add_multi(int nvec, realtype* a, N_Vector x, N_V
   for (int i = 0; i < nvec; ++i) {
     const double* yd = data(Y[i]);
     double* zd = data(Z[i]);
+#pragma GCC ivdep
     for (long j = 0; j < n; ++j) zd[j] = a[i] * xd[j] + yd[j];
   }
   return 0;

@@ -69,9 +69,14 @@ TEST(VectorOps, ElementwiseOperationsAreBitIdentical) {
     N_VLinearSum(a, T[0], b, T[2], T[2]);  // z aliasing y
     N_VLinearSum(a, O[0], b, O[2], O[2]);
     expect_same(T[2], O[2], "linear sum into y");
+    N_VLinearSum(a, T[2], b, T[1], T[2]);  // z aliasing x, as in CVODE's predictor
+    N_VLinearSum(a, O[2], b, O[1], O[2]);
+    expect_same(T[2], O[2], "linear sum into x");
   }
   N_VScale(-0.37, T[0], T[2]), N_VScale(-0.37, O[0], O[2]);
   expect_same(T[2], O[2], "scale");
+  N_VScale(1.7, T[2], T[2]), N_VScale(1.7, O[2], O[2]);
+  expect_same(T[2], O[2], "scale in place");
   N_VAbs(T[2], T[2]), N_VAbs(O[2], O[2]);
   expect_same(T[2], O[2], "abs");
   N_VInv(T[2], T[1]), N_VInv(O[2], O[1]);
@@ -106,9 +111,15 @@ TEST(VectorOps, FusedAndArrayOperationsAreBitIdentical) {
   N_VLinearCombination(5, c.data(), T.data(), T[5]);
   N_VLinearCombination(5, c.data(), O.data(), O[5]);
   expect_same(T[5], O[5], "linear combination");
+  N_VLinearCombination(3, c.data(), T.data() + 5, T[5]);  // z aliasing X[0]
+  N_VLinearCombination(3, c.data(), O.data() + 5, O[5]);
+  expect_same(T[5], O[5], "linear combination into X[0]");
   N_VScaleAddMulti(3, c.data(), T[0], T.data() + 1, T.data() + 5);
   N_VScaleAddMulti(3, c.data(), O[0], O.data() + 1, O.data() + 5);
   for (int i = 5; i < 8; ++i) expect_same(T[i], O[i], "scale add multi");
+  N_VScaleAddMulti(3, c.data(), T[0], T.data() + 5, T.data() + 5);  // Z aliasing Y
+  N_VScaleAddMulti(3, c.data(), O[0], O.data() + 5, O.data() + 5);
+  for (int i = 5; i < 8; ++i) expect_same(T[i], O[i], "scale add multi in place");
   N_VScaleVectorArray(3, c.data(), T.data(), T.data() + 5);
   N_VScaleVectorArray(3, c.data(), O.data(), O.data() + 5);
   for (int i = 5; i < 8; ++i) expect_same(T[i], O[i], "scale vector array");
