@@ -162,6 +162,63 @@ void arm_risen_guards(HybridState& h, const double* guards) {
     if (!h.armed[g] && guards[g] >= kArmDistance + kPenetration) h.armed[g] = 1;
 }
 
+void list_root_slots(const Workspace& ws, const HybridState& h, RootSlots& slots) {
+  const Model& m = *ws.model;
+  const GuardTable gt = guard_table(m);
+  const Mode& mode = ws.mode;
+  slots.begin.clear();
+  slots.members.clear();
+  auto single = [&](int g) {
+    slots.begin.push_back(static_cast<int>(slots.members.size()));
+    slots.members.push_back(g);
+  };
+  if (m.has_epj() && m.epj.enabled && mode.epj != EpjState::relocked) single(gt.epj);
+  for (std::size_t k = 0; k < m.contacts.size(); ++k)
+    if (mode.contact_active[k]) single(gt.contact0 + static_cast<int>(k));
+  for (std::size_t b = 0; b < m.bodies.size(); ++b) {
+    const int first = static_cast<int>(slots.members.size());
+    for (std::size_t k = 0; k < m.contacts.size(); ++k)
+      if (!mode.contact_active[k] && m.contacts[k].body == static_cast<int>(b))
+        slots.members.push_back(gt.contact0 + static_cast<int>(k));
+    if (static_cast<int>(slots.members.size()) > first) slots.begin.push_back(first);
+  }
+  for (std::size_t s = 0; s < m.stops.size(); ++s)
+    if (mode.stops[s] != StopState::locked) single(gt.stop0 + static_cast<int>(s));
+  single(gt.foot);
+  if (mode.foot_pinned) {
+    single(gt.slip_forward);
+    single(gt.slip_backward);
+  }
+  if (h.airborne) single(gt.apex);
+  slots.begin.push_back(static_cast<int>(slots.members.size()));
+}
+
+void gather_root_slots(const RootSlots& slots, const double* guards, double* out) {
+  for (int s = 0, n = slots.count(); s < n; ++s) {
+    double lowest = guards[slots.members[slots.begin[s]]];
+    for (int i = slots.begin[s] + 1; i < slots.begin[s + 1]; ++i) lowest = std::min(lowest, guards[slots.members[i]]);
+    out[s] = lowest;
+  }
+}
+
+void fired_guards(const RootSlots& slots, const int* roots, const double* guards, std::vector<std::uint8_t>& fired) {
+  std::fill(fired.begin(), fired.end(), 0);
+  for (int s = 0, n = slots.count(); s < n; ++s) {
+    if (roots[s] == 0) continue;
+    const int first = slots.begin[s], end = slots.begin[s + 1];
+    if (!slots.grouped(s)) {
+      fired[slots.members[first]] = 1;
+      continue;
+    }
+    // CVODE stops at the first time the lowest is at or below zero; should rounding put
+    // all of them above, the lowest is the one that crossed.
+    double lowest = HUGE_VAL;
+    for (int i = first; i < end; ++i) lowest = std::min(lowest, guards[slots.members[i]]);
+    for (int i = first; i < end; ++i)
+      if (guards[slots.members[i]] <= std::max(lowest, 0.0)) fired[slots.members[i]] = 1;
+  }
+}
+
 bool is_observer(const Workspace& ws, int g) { return g == guard_table(*ws.model).apex; }
 
 namespace {

@@ -77,6 +77,32 @@ struct HybridState {
 void evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
                      double* out, const Eigen::VectorXd* step_forces = nullptr);
 
+// The root functions CVODE watches in one phase. Each is the lowest of a set of guards:
+// a single guard, or every contact of one body that is off the ground (their heights), so
+// that CVODE's root check, a loop over its root functions at every step, grows with the
+// bodies and not with the points of their outlines. Guards that cannot fire in the mode (a
+// disabled or relocked EPJ, a locked stop, the slips once the foot is up, the apex before
+// take-off) are left out. The lowest of a body's heights crosses zero when the first of them
+// does, so the events are those of one root function per guard; fired_guards tells which.
+struct RootSlots {
+  std::vector<int> begin;    // slot s holds members[begin[s]] .. members[begin[s + 1] - 1]
+  std::vector<int> members;  // guard indices (GuardTable)
+  int count() const { return static_cast<int>(begin.size()) - 1; }
+  bool grouped(int s) const { return begin[s + 1] - begin[s] > 1; }
+};
+
+// The slots of the current mode (at a phase's start; reuses the slots' storage).
+void list_root_slots(const Workspace& ws, const HybridState& h, RootSlots& slots);
+
+// out[s] = the lowest of slot s's guard values (guards: indexed by GuardTable).
+void gather_root_slots(const RootSlots& slots, const double* guards, double* out);
+
+// The guards behind the slots CVODE reports (roots: per slot, non-zero where it fired),
+// fired[g] = 1, the others 0: a slot of one guard fires it; a grouped slot fires each of its
+// guards at or below zero at the root (guards: their values there, needed only if a grouped
+// slot fired), which is every contact of the body that reached the ground with the first.
+void fired_guards(const RootSlots& slots, const int* roots, const double* guards, std::vector<std::uint8_t>& fired);
+
 // Arms every distance guard of the current mode whose distance is clear of zero and
 // disarms the others (after a reset, or at the start).
 void rearm_guards(const Workspace& ws, HybridState& h, const Eigen::VectorXd& q);

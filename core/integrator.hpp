@@ -32,8 +32,12 @@ struct Integrator {
   N_Vector interpolated = nullptr;  // the solution between step ends (trajectory samples)
   SUNNonlinearSolver nls = nullptr;
   bool initialized = false;
-  std::vector<int> roots;
-  std::vector<double> guards;  // the guard values root_fn computed last, at guards_time
+  RootSlots slots;             // the root functions of the phase in progress
+  int root_functions = 0;      // how many CVODE has been given (CVodeRootInit)
+  std::vector<int> roots;      // per slot, from CVodeGetRootInfo
+  std::vector<int> directions;  // per slot: every guard fires on a decreasing crossing
+  std::vector<std::uint8_t> fired;  // per guard, from the roots
+  std::vector<double> guards;  // every guard's value (GuardTable) root_fn computed last, at guards_time
   double guards_time = 0;
   int n = 0;
   bool bdf = false;

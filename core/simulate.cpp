@@ -69,9 +69,9 @@ int root_fn(realtype t, N_Vector y, realtype* g, void* user) {
   load_state(ws, N_VGetArrayPointer(y));
   // CVODE evaluates the guards at a step's end right after that step's last right-hand side.
   const bool reuse = t == ws.step_lambda_time && !I.exact_force_guards;
-  evaluate_guards(ws, *I.hybrid, t, ws.q, ws.v, g, reuse ? &ws.step_lambda : nullptr);
-  std::copy(g, g + I.guards.size(), I.guards.begin());  // for the arming at the step's end
-  I.guards_time = t;
+  evaluate_guards(ws, *I.hybrid, t, ws.q, ws.v, I.guards.data(), reuse ? &ws.step_lambda : nullptr);
+  gather_root_slots(I.slots, I.guards.data(), g);
+  I.guards_time = t;  // for the arming at the step's end
   return 0;
 }
 
@@ -109,6 +109,15 @@ void restart(Integrator& I, Workspace& ws, double t) {
   check(CVodeReInit(I.mem, t, I.y), "CVodeReInit");
 }
 
+// CVODE reallocates its root arrays and forgets the directions only when the number of
+// root functions changes.
+void set_root_functions(Integrator& I, int count) {
+  if (count == I.root_functions) return;
+  check(CVodeRootInit(I.mem, count, root_fn), "CVodeRootInit");
+  if (count > 0) check(CVodeSetRootDirection(I.mem, I.directions.data()), "CVodeSetRootDirection");
+  I.root_functions = count;
+}
+
 // One-time CVODE set-up for this workspace's model (the sizes never change).
 void create_integrator(Workspace& ws, const Model& m) {
   auto integ = std::make_unique<Integrator>();
@@ -134,12 +143,15 @@ void create_integrator(Workspace& ws, const Model& m) {
   if (!I.nls) throw std::runtime_error("SUNNonlinSol_FixedPoint failed");
   check(CVodeSetNonlinearSolver(I.mem, I.nls), "CVodeSetNonlinearSolver");
   if (bdf) check(CVodeSetProjFn(I.mem, project_fn), "CVodeSetProjFn");
+  // Every guard its own slot is the most a phase can have (list_root_slots); each phase
+  // gives CVODE its own (integrate_phase).
   const GuardTable gt = guard_table(m);
   I.roots.assign(gt.count, 0);
+  I.directions.assign(gt.count, -1);
+  I.fired.assign(gt.count, 0);
   I.guards.assign(gt.count, 0.0);
-  check(CVodeRootInit(I.mem, gt.count, root_fn), "CVodeRootInit");
-  std::vector<int> direction(gt.count, -1);  // every guard fires on a decreasing crossing
-  check(CVodeSetRootDirection(I.mem, direction.data()), "CVodeSetRootDirection");
+  I.slots.begin.reserve(gt.count + 1);
+  I.slots.members.reserve(gt.count);
   check(CVodeSetNoInactiveRootWarn(I.mem), "CVodeSetNoInactiveRootWarn");
   ws.integrator = std::move(integ);
 }
@@ -268,6 +280,8 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
     I.initialized = true;
   }
   restart(I, ws_, t);
+  list_root_slots(ws_, h_, I.slots);
+  set_root_functions(I, I.slots.count());
   I.hybrid = &h_;
   I.exact_force_guards = opt_.exact_force_guards;
   const double t_max = m_.solver.t_max;
@@ -306,12 +320,19 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
     if (flag == CV_ROOT_RETURN) {
       CVodeGetNumRhsEvals(I.mem, &nfe);
       const GuardTable gt = guard_table(m_);
+      bool grouped = false;
+      for (int s = 0; s < I.slots.count(); ++s) grouped |= I.roots[s] != 0 && I.slots.grouped(s);
+      if (grouped) {  // which of a body's contacts are down
+        evaluate_guards(ws_, h_, t, q, v, I.guards.data());
+        I.guards_time = t;
+      }
+      fired_guards(I.slots, I.roots.data(), I.guards.data(), I.fired);
       bool only_observers = true;
       for (int g = 0; g < gt.count; ++g)
-        if (I.roots[g] != 0 && !is_observer(ws_, g)) only_observers = false;
+        if (I.fired[g] && !is_observer(ws_, g)) only_observers = false;
       if (only_observers) {  // the apex: record it and carry on without a restart
         for (int g = 0; g < gt.count; ++g)
-          if (I.roots[g] != 0) apply_reset(ws_, h_, g, t, q, v, r_);
+          if (I.fired[g]) apply_reset(ws_, h_, g, t, q, v, r_);
         track_height(t, q, v);
         if (opt_.trajectory) sample(t, q, v, false);  // the apex row
         continue;
@@ -323,7 +344,7 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
       if (opt_.trajectory) sample(t, q, v, false);
       bool impact = false;
       for (int g = 0; g < gt.count && !h_.terminal; ++g) {
-        if (I.roots[g] == 0) continue;
+        if (!I.fired[g]) continue;
         impact |= apply_reset(ws_, h_, g, t, q, v, r_);
         if (is_observer(ws_, g)) track_height(t, q, v);
       }

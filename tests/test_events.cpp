@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdint>
 #include <vector>
 
 namespace jumpsim {
@@ -127,6 +129,81 @@ TEST(Events, GuardsUseTheStepsForcesOnlyWhenTheyAreClearOfZero) {
   near_zero[normal] = 0.5 * kStepForceMargin;
   evaluate_guards(box.ws, box.h, 0.0, q, Eigen::VectorXd::Zero(3), box.g.data(), &near_zero);
   for (int g = 0; g < box.gt.count; ++g) EXPECT_EQ(box.g[g], exact[g]) << "guard " << g << ": a guard near zero is solved for";
+}
+
+// The root functions of a phase (list_root_slots): a body's contacts off the ground share
+// one, the lowest of their guards; a contact on the ground has its own (its normal force).
+TEST(Events, ABodysContactsOffTheGroundShareOneRootFunction) {
+  Box box;
+  const Eigen::VectorXd q = tilted(box.m, 0.01);  // the bottom left corner 1.2 mm down, the right one up
+  rearm_guards(box.ws, box.h, q);
+  RootSlots slots;
+  list_root_slots(box.ws, box.h, slots);
+  // No EPJ, no stops: the corners, the foot's normal force and its two slip guards.
+  ASSERT_EQ(slots.count(), 4);
+  ASSERT_TRUE(slots.grouped(0));
+  EXPECT_EQ(std::vector<int>(slots.members.begin(), slots.members.begin() + slots.begin[1]),
+            (std::vector<int>{box.contact(0), box.contact(1), box.contact(2), box.contact(3)}));
+  EXPECT_EQ(slots.members[slots.begin[1]], box.gt.foot);
+  EXPECT_EQ(slots.members[slots.begin[2]], box.gt.slip_forward);
+  EXPECT_EQ(slots.members[slots.begin[3]], box.gt.slip_backward);
+  std::vector<double> out(slots.count());
+  const double* g = box.guards(q);
+  gather_root_slots(slots, g, out.data());
+  EXPECT_EQ(out[0], std::min({g[box.contact(0)], g[box.contact(1)], g[box.contact(2)], g[box.contact(3)]}));
+  EXPECT_EQ(out[0], g[box.contact(0)]);  // the corner that went down
+  EXPECT_EQ(out[1], g[box.gt.foot]);
+
+  Mode on_corner = box.ws.mode;
+  on_corner.contact_active[0] = 1;
+  box.ws.set_mode(on_corner);
+  list_root_slots(box.ws, box.h, slots);
+  ASSERT_EQ(slots.count(), 5);
+  EXPECT_FALSE(slots.grouped(0));
+  EXPECT_EQ(slots.members[0], box.contact(0));  // its normal force
+  EXPECT_EQ(std::vector<int>(slots.members.begin() + slots.begin[1], slots.members.begin() + slots.begin[2]),
+            (std::vector<int>{box.contact(1), box.contact(2), box.contact(3)}));
+
+  Mode flying = box.ws.mode;
+  flying.contact_active[0] = 0;
+  flying.foot_pinned = false;
+  box.ws.set_mode(flying);
+  box.h.airborne = true;
+  list_root_slots(box.ws, box.h, slots);
+  ASSERT_EQ(slots.count(), 3);  // the corners, the foot's height, the apex: no slips in the air
+  EXPECT_EQ(slots.members[slots.begin[1]], box.gt.foot);
+  EXPECT_EQ(slots.members[slots.begin[2]], box.gt.apex);
+}
+
+// A grouped root function fires every guard of its group at or below zero, and only those;
+// a single one fires its guard whatever the values.
+TEST(Events, AGroupFiresEveryContactThatReachedTheGround) {
+  Box box;
+  rearm_guards(box.ws, box.h, box.m.initial_q);
+  RootSlots slots;
+  list_root_slots(box.ws, box.h, slots);
+  ASSERT_TRUE(slots.grouped(0));
+  std::vector<double> g(box.gt.count, 1.0);
+  std::vector<std::uint8_t> fired(box.gt.count, 1);
+  std::vector<int> roots(slots.count(), 0);
+  roots[0] = -1;
+  g[box.contact(0)] = -1e-13;
+  g[box.contact(1)] = 0.0;
+  g[box.contact(2)] = 1e-9;
+  g[box.contact(3)] = 0.1;
+  fired_guards(slots, roots.data(), g.data(), fired);
+  for (int k = 0; k < box.gt.count; ++k)
+    EXPECT_EQ(fired[k], k == box.contact(0) || k == box.contact(1)) << "guard " << k;
+
+  g[box.contact(0)] = 2e-16;  // rounding put the lowest just above zero: it is the one that crossed
+  g[box.contact(1)] = 3e-16;
+  fired_guards(slots, roots.data(), g.data(), fired);
+  for (int k = 0; k < box.gt.count; ++k) EXPECT_EQ(fired[k], k == box.contact(0)) << "guard " << k;
+
+  roots.assign(slots.count(), 0);
+  roots[1] = -1;  // the foot's normal force
+  fired_guards(slots, roots.data(), g.data(), fired);
+  for (int k = 0; k < box.gt.count; ++k) EXPECT_EQ(fired[k], k == box.gt.foot) << "guard " << k;
 }
 
 }  // namespace

@@ -350,6 +350,48 @@ TEST(Simulate, FrictionConeViolatedAtTheStartIsASlip) {
   EXPECT_EQ(run.result.events.back().t, 0.0) << "the friction cone is violated from t = 0";
 }
 
+// A box standing on its foot, its bottom right corner, tilted back by theta0 with its CoM
+// still left of the foot: it falls forward about the foot as an inverted compound pendulum
+// until its bottom left corner, 0.2 m from the foot, touches down at theta = 0. The corner
+// shares its root function with the body's other outline points (list_root_slots); the
+// touch must still come at the pendulum's time,
+//   t = int_theta0^0 dtheta / sqrt(2 (V(theta0) - V(theta)) / I_foot),
+// and the plastic impact there moves the pivot to the corner: the foot's impulse would pull.
+TEST(Simulate, ATippingBoxTouchesDownWithItsCornerAtThePendulumsTime) {
+  const double mass = 2.0, inertia = 0.05, g = 9.81, theta0 = -0.3;
+  const Vec2 com_from_foot(-0.1, 0.05);
+  const json doc = {{"name", "tipping box"},
+                    {"gravity", g},
+                    {"bodies", json::array({{{"name", "box"}, {"mass", mass}, {"inertia", inertia}, {"com", {0.0, 0.0}},
+                                             {"angle", theta0}, {"points", {{"foot", {0.1, -0.05}}}},
+                                             {"outline", {{-0.1, -0.05}, {0.1, -0.05}, {0.1, 0.05}, {0.0, 0.06}, {-0.1, 0.05}}}}})},
+                    {"ground", {{"foot", "box.foot"}, {"mu", 100.0}}},
+                    {"solver", {{"t_max", 0.2}}}};
+  const Model m = model_from(doc);
+  ASSERT_EQ(m.contacts.size(), 4u);  // the bottom right corner is the foot
+  const Result r = simulate(m);
+  const double inertia_foot = inertia + mass * com_from_foot.squaredNorm();
+  auto potential = [&](double theta) { return mass * g * rotate(theta, com_from_foot).y(); };
+  // theta = theta0 + u^2 takes the integrable 1/sqrt singularity at the start away; Simpson's rule.
+  const int n = 2000;
+  const double u_end = std::sqrt(-theta0), du = u_end / n;
+  const double slope = mass * g * rotate(theta0, com_from_foot).x();  // dV/dtheta at theta0: < 0, the box falls forward
+  ASSERT_LT(slope, 0);
+  auto integrand = [&](double u) {
+    if (u == 0) return 2 / std::sqrt(-2 * slope / inertia_foot);
+    return 2 * u / std::sqrt(2 * (potential(theta0) - potential(theta0 + u * u)) / inertia_foot);
+  };
+  double t_touch = integrand(0) + integrand(u_end);
+  for (int i = 1; i < n; ++i) t_touch += (i % 2 ? 4 : 2) * integrand(i * du);
+  t_touch *= du / 3;
+  ASSERT_GE(r.events.size(), 3u);
+  EXPECT_EQ(r.events[1].name, "touch:box.outline[0]");
+  EXPECT_NEAR(r.events[1].t, t_touch, 2e-9);  // 2.6e-10 s at the default tolerances
+  RecordProperty("touch_time_error", format_number(r.events[1].t - t_touch));
+  EXPECT_EQ(r.events[2].name, "foot_lift");
+  EXPECT_EQ(r.events[2].t, r.events[1].t);
+}
+
 // Without gravity a rigid flight rises for ever: there is no apex, and every event must still
 // be a finite time inside the run. A base pinned at its CoM flings an arm round on a torsion
 // spring until a locking stop turns the pair rigid; the lock's impulse would pull on the foot,
