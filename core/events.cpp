@@ -168,27 +168,23 @@ void list_root_slots(const Workspace& ws, const HybridState& h, RootSlots& slots
   const Mode& mode = ws.mode;
   slots.begin.clear();
   slots.members.clear();
-  auto single = [&](int g) {
-    slots.begin.push_back(static_cast<int>(slots.members.size()));
-    slots.members.push_back(g);
+  // One slot for the guards g of [first, end) that `take` accepts, if any does.
+  auto group = [&](int first, int end, auto&& take) {
+    const int begin = static_cast<int>(slots.members.size());
+    for (int g = first; g < end; ++g)
+      if (take(g)) slots.members.push_back(g);
+    if (static_cast<int>(slots.members.size()) > begin) slots.begin.push_back(begin);
   };
+  auto single = [&](int g) { group(g, g + 1, [](int) { return true; }); };
+  auto contact_on_ground = [&](int g) { return mode.contact_active[g - gt.contact0] != 0; };
+  auto stop_is = [&](StopState state) { return [&, state](int g) { return mode.stops[g - gt.stop0] == state; }; };
   if (m.has_epj() && m.epj.enabled && mode.epj != EpjState::relocked) single(gt.epj);
-  for (std::size_t k = 0; k < m.contacts.size(); ++k)
-    if (mode.contact_active[k]) single(gt.contact0 + static_cast<int>(k));
-  for (std::size_t b = 0; b < m.bodies.size(); ++b) {
-    const int first = static_cast<int>(slots.members.size());
-    for (std::size_t k = 0; k < m.contacts.size(); ++k)
-      if (!mode.contact_active[k] && m.contacts[k].body == static_cast<int>(b))
-        slots.members.push_back(gt.contact0 + static_cast<int>(k));
-    if (static_cast<int>(slots.members.size()) > first) slots.begin.push_back(first);
-  }
-  for (std::size_t s = 0; s < m.stops.size(); ++s)
-    if (mode.stops[s] != StopState::locked) single(gt.stop0 + static_cast<int>(s));
+  group(gt.contact0, gt.stop0, [&](int g) { return !contact_on_ground(g); });  // heights
+  group(gt.contact0, gt.stop0, contact_on_ground);                              // normal forces
+  group(gt.stop0, gt.foot, stop_is(StopState::free));                           // distances to the limits
+  group(gt.stop0, gt.foot, stop_is(StopState::at_stop));                        // stop moments
   single(gt.foot);
-  if (mode.foot_pinned) {
-    single(gt.slip_forward);
-    single(gt.slip_backward);
-  }
+  if (mode.foot_pinned) group(gt.slip_forward, gt.slip_backward + 1, [](int) { return true; });
   if (h.airborne) single(gt.apex);
   slots.begin.push_back(static_cast<int>(slots.members.size()));
 }
@@ -280,6 +276,7 @@ bool apply_reset(Workspace& ws, HybridState& h, int g, double t, const Eigen::Ve
     } else {
       mode.contact_active[k] = 1;
       r.events.push_back({"touch:" + m.contacts[k].name, t});
+      h.grazing_touch |= !h.armed[g];
       impact = true;
     }
   } else if (g >= gt.stop0 && g < gt.foot) {
@@ -303,6 +300,7 @@ bool apply_reset(Workspace& ws, HybridState& h, int g, double t, const Eigen::Ve
       mode.foot_pinned = true;
       mode.foot_anchor = Vec2(world_point(q, m.foot.point.body, m.foot.point.local).x(), 0.0);
       r.events.push_back({"foot_touch", t});
+      h.grazing_touch |= !h.armed[g];
       impact = true;
     }
   } else if (g == gt.slip_forward || g == gt.slip_backward) {
@@ -375,11 +373,12 @@ void settle(Workspace& ws, HybridState& h, double t, Eigen::VectorXd& q, Eigen::
       v = v_before;
       apply_impulse(ws, q, v);
       const Release pull = most_pulling(ws);
-      if (pull.row < 0) break;
+      if (pull.row < 0 || h.grazing_touch) break;
       release_row(ws, pull.row, t, r);
     }
     r.energy_dissipated += ke_before - energy(m, q, v).kinetic;
   }
+  h.grazing_touch = false;
   for (int pass = 0; pass < max_passes; ++pass) {
     if (!solve_dynamics(ws, q, v)) {
       h.terminal = true;

@@ -58,6 +58,7 @@ GuardTable guard_table(const Model& model);
 // Run-level facts that are not constraints.
 struct HybridState {
   bool airborne = false;        // no contact with the ground any more (take-off happened)
+  bool grazing_touch = false;   // the reset in progress is a touch by a disarmed guard (settle)
   double trigger_sign = 1.0;    // makes the EPJ trigger guard positive at t = 0
   std::vector<std::uint8_t> armed;  // per guard; meaningful for distance guards
   bool terminal = false;
@@ -77,13 +78,15 @@ struct HybridState {
 void evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
                      double* out, const Eigen::VectorXd* step_forces = nullptr);
 
-// The root functions CVODE watches in one phase. Each is the lowest of a set of guards:
-// a single guard, or every contact of one body that is off the ground (their heights), so
-// that CVODE's root check, a loop over its root functions at every step, grows with the
-// bodies and not with the points of their outlines. Guards that cannot fire in the mode (a
-// disabled or relocked EPJ, a locked stop, the slips once the foot is up, the apex before
-// take-off) are left out. The lowest of a body's heights crosses zero when the first of them
-// does, so the events are those of one root function per guard; fired_guards tells which.
+// The root functions CVODE watches in one phase. Each is the lowest of a set of guards of
+// one kind: the heights of the contacts off the ground, the normal forces of those on it,
+// the distances of the free stops to their limits, the moments of the stops that hold, the
+// two slip margins; the EPJ, the foot and the apex have one each. CVODE's root check is a
+// loop over its root functions at every step, so its cost no longer grows with the points
+// of the outline. The lowest of a set crosses zero when the first of its guards does, so the
+// events are those of one root function per guard; fired_guards tells which fired. Guards
+// that cannot fire in the mode (a disabled or relocked EPJ, a locked stop, the slips once
+// the foot is up, the apex before take-off) are left out.
 struct RootSlots {
   std::vector<int> begin;    // slot s holds members[begin[s]] .. members[begin[s + 1] - 1]
   std::vector<int> members;  // guard indices (GuardTable)
@@ -100,7 +103,7 @@ void gather_root_slots(const RootSlots& slots, const double* guards, double* out
 // The guards behind the slots CVODE reports (roots: per slot, non-zero where it fired),
 // fired[g] = 1, the others 0: a slot of one guard fires it; a grouped slot fires each of its
 // guards at or below zero at the root (guards: their values there, needed only if a grouped
-// slot fired), which is every contact of the body that reached the ground with the first.
+// slot fired), such as every contact that reached the ground with the first.
 void fired_guards(const RootSlots& slots, const int* roots, const double* guards, std::vector<std::uint8_t>& fired);
 
 // Arms every distance guard of the current mode whose distance is clear of zero and
@@ -124,6 +127,13 @@ bool apply_reset(Workspace& ws, HybridState& h, int g, double t, const Eigen::Ve
 // After a reset: a plastic impact on the new constraint set (if asked), then the force
 // check. Unilateral constraints whose impulse or force would pull are released, one at a
 // time, until every remaining one pushes. Updates v, the dissipated energy and the events.
+// A touch by a disarmed guard (h.grazing_touch) is a point that came back before it had
+// risen kArmDistance clear: its impact releases nothing, since a contact released there
+// could not rise clear either. Otherwise two contacts of a rocking body would hand the
+// load to each other for ever in the disarmed band (each touch kPenetration deep and
+// projected back up) instead of the body coming to rest; this way rocking is followed
+// until its amplitude falls below kArmDistance, and the force check then releases only a
+// contact that pulls.
 void settle(Workspace& ws, HybridState& h, double t, Eigen::VectorXd& q, Eigen::VectorXd& v, bool impact, Result& r);
 
 // The system's CoM, its velocity and the angular momentum about it.

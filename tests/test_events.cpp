@@ -131,38 +131,38 @@ TEST(Events, GuardsUseTheStepsForcesOnlyWhenTheyAreClearOfZero) {
   for (int g = 0; g < box.gt.count; ++g) EXPECT_EQ(box.g[g], exact[g]) << "guard " << g << ": a guard near zero is solved for";
 }
 
-// The root functions of a phase (list_root_slots): a body's contacts off the ground share
-// one, the lowest of their guards; a contact on the ground has its own (its normal force).
-TEST(Events, ABodysContactsOffTheGroundShareOneRootFunction) {
+// The root functions of a phase (list_root_slots): one for the heights of the contacts off
+// the ground, one for the normal forces of those on it, one for the slip margins, each the
+// lowest of its guards; the foot has its own.
+TEST(Events, GuardsOfOneKindShareOneRootFunction) {
   Box box;
   const Eigen::VectorXd q = tilted(box.m, 0.01);  // the bottom left corner 1.2 mm down, the right one up
   rearm_guards(box.ws, box.h, q);
   RootSlots slots;
   list_root_slots(box.ws, box.h, slots);
-  // No EPJ, no stops: the corners, the foot's normal force and its two slip guards.
-  ASSERT_EQ(slots.count(), 4);
-  ASSERT_TRUE(slots.grouped(0));
-  EXPECT_EQ(std::vector<int>(slots.members.begin(), slots.members.begin() + slots.begin[1]),
-            (std::vector<int>{box.contact(0), box.contact(1), box.contact(2), box.contact(3)}));
-  EXPECT_EQ(slots.members[slots.begin[1]], box.gt.foot);
-  EXPECT_EQ(slots.members[slots.begin[2]], box.gt.slip_forward);
-  EXPECT_EQ(slots.members[slots.begin[3]], box.gt.slip_backward);
+  auto members = [&](int s) {
+    return std::vector<int>(slots.members.begin() + slots.begin[s], slots.members.begin() + slots.begin[s + 1]);
+  };
+  // No EPJ, no stops, no apex on the ground.
+  ASSERT_EQ(slots.count(), 3);
+  EXPECT_EQ(members(0), (std::vector<int>{box.contact(0), box.contact(1), box.contact(2), box.contact(3)}));
+  EXPECT_EQ(members(1), std::vector<int>{box.gt.foot});
+  EXPECT_EQ(members(2), (std::vector<int>{box.gt.slip_forward, box.gt.slip_backward}));
   std::vector<double> out(slots.count());
   const double* g = box.guards(q);
   gather_root_slots(slots, g, out.data());
   EXPECT_EQ(out[0], std::min({g[box.contact(0)], g[box.contact(1)], g[box.contact(2)], g[box.contact(3)]}));
   EXPECT_EQ(out[0], g[box.contact(0)]);  // the corner that went down
   EXPECT_EQ(out[1], g[box.gt.foot]);
+  EXPECT_EQ(out[2], std::min(g[box.gt.slip_forward], g[box.gt.slip_backward]));
 
   Mode on_corner = box.ws.mode;
   on_corner.contact_active[0] = 1;
   box.ws.set_mode(on_corner);
   list_root_slots(box.ws, box.h, slots);
-  ASSERT_EQ(slots.count(), 5);
-  EXPECT_FALSE(slots.grouped(0));
-  EXPECT_EQ(slots.members[0], box.contact(0));  // its normal force
-  EXPECT_EQ(std::vector<int>(slots.members.begin() + slots.begin[1], slots.members.begin() + slots.begin[2]),
-            (std::vector<int>{box.contact(1), box.contact(2), box.contact(3)}));
+  ASSERT_EQ(slots.count(), 4);
+  EXPECT_EQ(members(0), (std::vector<int>{box.contact(1), box.contact(2), box.contact(3)}));
+  EXPECT_EQ(members(1), std::vector<int>{box.contact(0)});  // its normal force
 
   Mode flying = box.ws.mode;
   flying.contact_active[0] = 0;
@@ -170,9 +170,10 @@ TEST(Events, ABodysContactsOffTheGroundShareOneRootFunction) {
   box.ws.set_mode(flying);
   box.h.airborne = true;
   list_root_slots(box.ws, box.h, slots);
-  ASSERT_EQ(slots.count(), 3);  // the corners, the foot's height, the apex: no slips in the air
-  EXPECT_EQ(slots.members[slots.begin[1]], box.gt.foot);
-  EXPECT_EQ(slots.members[slots.begin[2]], box.gt.apex);
+  ASSERT_EQ(slots.count(), 3);  // no slips in the air, and the apex
+  EXPECT_EQ(members(0).size(), 4u);
+  EXPECT_EQ(members(1), std::vector<int>{box.gt.foot});
+  EXPECT_EQ(members(2), std::vector<int>{box.gt.apex});
 }
 
 // A grouped root function fires every guard of its group at or below zero, and only those;

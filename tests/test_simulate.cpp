@@ -392,6 +392,30 @@ TEST(Simulate, ATippingBoxTouchesDownWithItsCornerAtThePendulumsTime) {
   EXPECT_EQ(r.events[2].t, r.events[1].t);
 }
 
+// The same box rocks between its foot and its corner, each plastic impact handing the load
+// to the other (the one left behind would pull), with ever smaller swings: infinitely many
+// impacts in a finite time. Once a swing no longer lifts a point kArmDistance clear, the
+// touch keeps both down (settle) and the box rests on its bottom edge, having dissipated its
+// fall from the CoM's height at the start to 5 cm.
+TEST(Simulate, ARockingBoxComesToRestOnItsEdge) {
+  const double mass = 2.0, g = 9.81, theta0 = -0.3;
+  const json doc = {{"name", "rocking box"},
+                    {"gravity", g},
+                    {"bodies", json::array({{{"name", "box"}, {"mass", mass}, {"inertia", 0.05}, {"com", {0.0, 0.0}},
+                                             {"angle", theta0}, {"points", {{"foot", {0.1, -0.05}}}},
+                                             {"outline", {{-0.1, -0.05}, {0.1, -0.05}, {0.1, 0.05}, {-0.1, 0.05}}}}})},
+                    {"ground", {{"foot", "box.foot"}, {"mu", 100.0}}}};
+  const Model m = model_from(doc);
+  const Result r = simulate(m);
+  EXPECT_EQ(r.status, Status::no_takeoff) << r.message;
+  EXPECT_NE(r.message.find("jammed"), std::string::npos) << r.message;
+  EXPECT_LT(r.events.size(), 40u) << "chatter: the last event is " << r.events.back().name << " at " << r.events.back().t;
+  EXPECT_LT(r.events.back().t, 0.5);
+  const double fall = rotate(theta0, Vec2(-0.1, 0.05)).y() - 0.05;
+  EXPECT_NEAR(r.energy_dissipated, mass * g * fall, 1e-6);
+  RecordProperty("dissipated_minus_fall", format_number(r.energy_dissipated - mass * g * fall));
+}
+
 // Without gravity a rigid flight rises for ever: there is no apex, and every event must still
 // be a finite time inside the run. A base pinned at its CoM flings an arm round on a torsion
 // spring until a locking stop turns the pair rigid; the lock's impulse would pull on the foot,
