@@ -1,4 +1,4 @@
-// The right-hand side, the guards and the projection must not touch the heap: a sweep runs
+// The right-hand side, the guards (and the root functions made of them) and the projection must not touch the heap: a sweep runs
 // them millions of times per thread. Counts every malloc of this thread while they run,
 // by interposing malloc (glibc exports the real one as __libc_malloc). Sanitizer builds
 // interpose malloc themselves, so there the test is skipped.
@@ -52,6 +52,9 @@ TEST(DynamicsAllocation, RightHandSideGuardsAndProjectionAllocateNothing) {
   std::vector<double> g(guard_table(m).count);
   // Warm up: a first evaluation may size nothing, but make sure the mode is set.
   rearm_guards(ws, h, q);
+  RootSlots slots;  // listed at a phase's start, which may allocate
+  list_root_slots(ws, h, slots);
+  std::vector<double> root_values(slots.count());
   ASSERT_TRUE(solve_dynamics(ws, q, v));
   Eigen::VectorXd qp = q, vp = v;
   counting = true;
@@ -59,6 +62,7 @@ TEST(DynamicsAllocation, RightHandSideGuardsAndProjectionAllocateNothing) {
   for (int i = 0; i < 10; ++i) {
     solve_dynamics(ws, q, v);
     evaluate_guards(ws, h, 0.0, q, v, g.data());
+    gather_root_slots(slots, g.data(), root_values.data());
     project_state(ws, qp, vp, 1e-12);
   }
   counting = false;

@@ -176,6 +176,28 @@ TEST(Events, GuardsOfOneKindShareOneRootFunction) {
   EXPECT_EQ(members(2), std::vector<int>{box.gt.apex});
 }
 
+// The prototype at its start (the nose on the ground, the EPJ shut, the foot pinned): six root
+// functions for its 19 guards, and none of them can be zero there.
+TEST(Events, ThePrototypesStanceHasSixRootFunctions) {
+  const Model m = model_from(test::prototype_document());
+  Workspace ws(m);
+  HybridState h;
+  rearm_guards(ws, h, m.initial_q);
+  const GuardTable gt = guard_table(m);
+  ASSERT_EQ(gt.count, 19);
+  RootSlots slots;
+  list_root_slots(ws, h, slots);
+  ASSERT_EQ(slots.count(), 6);  // EPJ trigger, heights, the nose's force, free stops, foot, slips
+  EXPECT_EQ(slots.members[slots.begin[0]], gt.epj);
+  EXPECT_EQ(slots.begin[2] - slots.begin[1], static_cast<int>(m.contacts.size()) - 1);
+  EXPECT_EQ(slots.begin[3] - slots.begin[2], 1);
+  EXPECT_EQ(slots.begin[4] - slots.begin[3], static_cast<int>(m.stops.size()));
+  std::vector<double> g(gt.count), out(slots.count());
+  evaluate_guards(ws, h, 0.0, m.initial_q, Eigen::VectorXd::Zero(ws.n), g.data());
+  gather_root_slots(slots, g.data(), out.data());
+  for (int s = 0; s < slots.count(); ++s) EXPECT_NE(out[s], 0.0) << "slot " << s;
+}
+
 // A grouped root function fires every guard of its group at or below zero, and only those;
 // a single one fires its guard whatever the values.
 TEST(Events, AGroupFiresEveryContactThatReachedTheGround) {
