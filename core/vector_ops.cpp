@@ -50,38 +50,43 @@ JUMPSIM_VECTOR_CLONES void scale(realtype c, N_Vector x, N_Vector z) {
   for (long i = 0, n = length(x); i < n; ++i) zd[i] = c * xd[i];
 }
 
-void constant(realtype c, N_Vector z) {
+JUMPSIM_VECTOR_CLONES void constant(realtype c, N_Vector z) {
   double* zd = data(z);
   for (long i = 0, n = length(z); i < n; ++i) zd[i] = c;
 }
 
-void absolute(N_Vector x, N_Vector z) {
+JUMPSIM_VECTOR_CLONES void absolute(N_Vector x, N_Vector z) {
   const double* xd = data(x);
   double* zd = data(z);
+#pragma GCC ivdep
   for (long i = 0, n = length(x); i < n; ++i) zd[i] = std::abs(xd[i]);
 }
 
-void inverse(N_Vector x, N_Vector z) {
+JUMPSIM_VECTOR_CLONES void inverse(N_Vector x, N_Vector z) {
   const double* xd = data(x);
   double* zd = data(z);
+#pragma GCC ivdep
   for (long i = 0, n = length(x); i < n; ++i) zd[i] = 1.0 / xd[i];
 }
 
-void add_constant(N_Vector x, realtype b, N_Vector z) {
+JUMPSIM_VECTOR_CLONES void add_constant(N_Vector x, realtype b, N_Vector z) {
   const double* xd = data(x);
   double* zd = data(z);
+#pragma GCC ivdep
   for (long i = 0, n = length(x); i < n; ++i) zd[i] = xd[i] + b;
 }
 
-void product(N_Vector x, N_Vector y, N_Vector z) {
+JUMPSIM_VECTOR_CLONES void product(N_Vector x, N_Vector y, N_Vector z) {
   const double *xd = data(x), *yd = data(y);
   double* zd = data(z);
+#pragma GCC ivdep
   for (long i = 0, n = length(x); i < n; ++i) zd[i] = xd[i] * yd[i];
 }
 
-void divide(N_Vector x, N_Vector y, N_Vector z) {
+JUMPSIM_VECTOR_CLONES void divide(N_Vector x, N_Vector y, N_Vector z) {
   const double *xd = data(x), *yd = data(y);
   double* zd = data(z);
+#pragma GCC ivdep
   for (long i = 0, n = length(x); i < n; ++i) zd[i] = xd[i] / yd[i];
 }
 
