@@ -322,7 +322,7 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
       const GuardTable gt = guard_table(m_);
       bool grouped = false;
       for (int s = 0; s < I.slots.count(); ++s) grouped |= I.roots[s] != 0 && I.slots.grouped(s);
-      if (grouped) {  // which of a body's contacts are down
+      if (grouped) {  // which members of a grouped root function are at or below zero
         evaluate_guards(ws_, h_, t, q, v, I.guards.data());
         I.guards_time = t;
       }
