@@ -276,7 +276,6 @@ bool apply_reset(Workspace& ws, HybridState& h, int g, double t, const Eigen::Ve
     } else {
       mode.contact_active[k] = 1;
       r.events.push_back({"touch:" + m.contacts[k].name, t});
-      h.grazing_touch |= !h.armed[g];
       impact = true;
     }
   } else if (g >= gt.stop0 && g < gt.foot) {
@@ -300,7 +299,6 @@ bool apply_reset(Workspace& ws, HybridState& h, int g, double t, const Eigen::Ve
       mode.foot_pinned = true;
       mode.foot_anchor = Vec2(world_point(q, m.foot.point.body, m.foot.point.local).x(), 0.0);
       r.events.push_back({"foot_touch", t});
-      h.grazing_touch |= !h.armed[g];
       impact = true;
     }
   } else if (g == gt.slip_forward || g == gt.slip_backward) {
@@ -361,6 +359,17 @@ void release_row(Workspace& ws, int row, double t, Result& r) {
   ws.set_mode(mode);
 }
 
+// Whether the reset in progress touched a contact or the foot down through its disarmed
+// guard: rearm_guards arms the guard of every constraint that holds, so a held one still
+// disarmed was touched by this reset (before the first rearm nothing is armed or touched).
+bool touched_while_disarmed(const Workspace& ws, const HybridState& h) {
+  if (h.armed.empty()) return false;
+  const GuardTable gt = guard_table(*ws.model);
+  for (std::size_t k = 0; k < ws.mode.contact_active.size(); ++k)
+    if (ws.mode.contact_active[k] && !h.armed[gt.contact0 + k]) return true;
+  return ws.mode.foot_pinned && !h.armed[gt.foot];
+}
+
 }  // namespace
 
 void settle(Workspace& ws, HybridState& h, double t, Eigen::VectorXd& q, Eigen::VectorXd& v, bool impact, Result& r) {
@@ -369,16 +378,16 @@ void settle(Workspace& ws, HybridState& h, double t, Eigen::VectorXd& q, Eigen::
   if (impact) {
     const double ke_before = energy(m, q, v).kinetic;
     const Eigen::VectorXd v_before = v;
+    const bool grazing = touched_while_disarmed(ws, h);
     for (int pass = 0; pass < max_passes; ++pass) {
       v = v_before;
       apply_impulse(ws, q, v);
       const Release pull = most_pulling(ws);
-      if (pull.row < 0 || h.grazing_touch) break;
+      if (pull.row < 0 || grazing) break;
       release_row(ws, pull.row, t, r);
     }
     r.energy_dissipated += ke_before - energy(m, q, v).kinetic;
   }
-  h.grazing_touch = false;
   for (int pass = 0; pass < max_passes; ++pass) {
     if (!solve_dynamics(ws, q, v)) {
       h.terminal = true;

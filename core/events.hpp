@@ -58,7 +58,6 @@ GuardTable guard_table(const Model& model);
 // Run-level facts that are not constraints.
 struct HybridState {
   bool airborne = false;        // no contact with the ground any more (take-off happened)
-  bool grazing_touch = false;   // the reset in progress is a touch by a disarmed guard (settle)
   double trigger_sign = 1.0;    // makes the EPJ trigger guard positive at t = 0
   std::vector<std::uint8_t> armed;  // per guard; meaningful for distance guards
   bool terminal = false;
@@ -127,13 +126,13 @@ bool apply_reset(Workspace& ws, HybridState& h, int g, double t, const Eigen::Ve
 // After a reset: a plastic impact on the new constraint set (if asked), then the force
 // check. Unilateral constraints whose impulse or force would pull are released, one at a
 // time, until every remaining one pushes. Updates v, the dissipated energy and the events.
-// A touch by a disarmed guard (h.grazing_touch) is a point that came back before it had
-// risen kArmDistance clear: its impact releases nothing, since a contact released there
-// could not rise clear either. Otherwise two contacts of a rocking body would hand the
-// load to each other for ever in the disarmed band (each touch kPenetration deep and
-// projected back up) instead of the body coming to rest; this way rocking is followed
-// until its amplitude falls below kArmDistance, and the force check then releases only a
-// contact that pulls.
+// A touch by a disarmed guard (a held contact or foot whose guard is still disarmed) is a
+// point that came back before it had risen kArmDistance clear: its impact releases nothing,
+// since a contact released there could not rise clear either. Otherwise two contacts of a
+// rocking body would hand the load to each other for ever in the disarmed band (each touch
+// kPenetration deep and projected back up) instead of the body coming to rest; this way
+// rocking is followed until its amplitude falls below kArmDistance, and the force check then
+// releases only a contact that pulls.
 void settle(Workspace& ws, HybridState& h, double t, Eigen::VectorXd& q, Eigen::VectorXd& v, bool impact, Result& r);
 
 // The system's CoM, its velocity and the angular momentum about it.

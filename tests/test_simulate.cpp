@@ -352,25 +352,33 @@ TEST(Simulate, FrictionConeViolatedAtTheStartIsASlip) {
 
 // A box standing on its foot, its bottom right corner, tilted back by theta0 with its CoM
 // still left of the foot: it falls forward about the foot as an inverted compound pendulum
-// until its bottom left corner, 0.2 m from the foot, touches down at theta = 0. The corner
-// shares its root function with the body's other outline points (list_root_slots); the
-// touch must still come at the pendulum's time,
+// until its bottom left corner, 0.2 m from the foot, touches down at theta = 0.
+struct TippingBox {
+  double mass = 2.0, inertia = 0.05, g = 9.81, theta0 = -0.3;
+  Vec2 com_from_foot{-0.1, 0.05};
+  json document(double t_max) const {
+    return {{"name", "tipping box"},
+            {"gravity", g},
+            {"bodies", json::array({{{"name", "box"}, {"mass", mass}, {"inertia", inertia}, {"com", {0.0, 0.0}},
+                                     {"angle", theta0}, {"points", {{"foot", {0.1, -0.05}}}},
+                                     {"outline", {{-0.1, -0.05}, {0.1, -0.05}, {0.1, 0.05}, {0.0, 0.06}, {-0.1, 0.05}}}}})},
+            {"ground", {{"foot", "box.foot"}, {"mu", 100.0}}},
+            {"solver", {{"t_max", t_max}}}};
+  }
+};
+
+// The corner shares its root function with the body's other outline points
+// (list_root_slots); the touch must still come at the pendulum's time,
 //   t = int_theta0^0 dtheta / sqrt(2 (V(theta0) - V(theta)) / I_foot),
 // and the plastic impact there moves the pivot to the corner: the foot's impulse would pull.
 TEST(Simulate, ATippingBoxTouchesDownWithItsCornerAtThePendulumsTime) {
-  const double mass = 2.0, inertia = 0.05, g = 9.81, theta0 = -0.3;
-  const Vec2 com_from_foot(-0.1, 0.05);
-  const json doc = {{"name", "tipping box"},
-                    {"gravity", g},
-                    {"bodies", json::array({{{"name", "box"}, {"mass", mass}, {"inertia", inertia}, {"com", {0.0, 0.0}},
-                                             {"angle", theta0}, {"points", {{"foot", {0.1, -0.05}}}},
-                                             {"outline", {{-0.1, -0.05}, {0.1, -0.05}, {0.1, 0.05}, {0.0, 0.06}, {-0.1, 0.05}}}}})},
-                    {"ground", {{"foot", "box.foot"}, {"mu", 100.0}}},
-                    {"solver", {{"t_max", 0.2}}}};
-  const Model m = model_from(doc);
+  const TippingBox box;
+  const double mass = box.mass, g = box.g, theta0 = box.theta0;
+  const Vec2 com_from_foot = box.com_from_foot;
+  const Model m = model_from(box.document(0.2));
   ASSERT_EQ(m.contacts.size(), 4u);  // the bottom right corner is the foot
   const Result r = simulate(m);
-  const double inertia_foot = inertia + mass * com_from_foot.squaredNorm();
+  const double inertia_foot = box.inertia + mass * com_from_foot.squaredNorm();
   auto potential = [&](double theta) { return mass * g * rotate(theta, com_from_foot).y(); };
   // theta = theta0 + u^2 takes the integrable 1/sqrt singularity at the start away; Simpson's rule.
   const int n = 2000;
@@ -398,22 +406,16 @@ TEST(Simulate, ATippingBoxTouchesDownWithItsCornerAtThePendulumsTime) {
 // touch keeps both down (settle) and the box rests on its bottom edge, having dissipated its
 // fall from the CoM's height at the start to 5 cm.
 TEST(Simulate, ARockingBoxComesToRestOnItsEdge) {
-  const double mass = 2.0, g = 9.81, theta0 = -0.3;
-  const json doc = {{"name", "rocking box"},
-                    {"gravity", g},
-                    {"bodies", json::array({{{"name", "box"}, {"mass", mass}, {"inertia", 0.05}, {"com", {0.0, 0.0}},
-                                             {"angle", theta0}, {"points", {{"foot", {0.1, -0.05}}}},
-                                             {"outline", {{-0.1, -0.05}, {0.1, -0.05}, {0.1, 0.05}, {-0.1, 0.05}}}}})},
-                    {"ground", {{"foot", "box.foot"}, {"mu", 100.0}}}};
-  const Model m = model_from(doc);
+  const TippingBox box;
+  const Model m = model_from(box.document(2.0));
   const Result r = simulate(m);
   EXPECT_EQ(r.status, Status::no_takeoff) << r.message;
   EXPECT_NE(r.message.find("jammed"), std::string::npos) << r.message;
   EXPECT_LT(r.events.size(), 40u) << "chatter: the last event is " << r.events.back().name << " at " << r.events.back().t;
   EXPECT_LT(r.events.back().t, 0.5);
-  const double fall = rotate(theta0, Vec2(-0.1, 0.05)).y() - 0.05;
-  EXPECT_NEAR(r.energy_dissipated, mass * g * fall, 1e-6);
-  RecordProperty("dissipated_minus_fall", format_number(r.energy_dissipated - mass * g * fall));
+  const double fall = rotate(box.theta0, box.com_from_foot).y() - 0.05;
+  EXPECT_NEAR(r.energy_dissipated, box.mass * box.g * fall, 1e-6);
+  RecordProperty("dissipated_minus_fall", format_number(r.energy_dissipated - box.mass * box.g * fall));
 }
 
 // Without gravity a rigid flight rises for ever: there is no apex, and every event must still
