@@ -3,6 +3,7 @@
 #include "kinematics.hpp"
 
 #include <algorithm>
+#include <array>
 
 namespace jumpsim {
 
@@ -71,29 +72,157 @@ void rows_by_body(const Model& model, const RowLayout& layout, std::vector<std::
   }
 }
 
+void cluster_bodies(const Model& model, const Mode& mode, const RowLayout& layout,
+                    const std::vector<std::vector<int>>& rows_of_body, Clusters& c) {
+  // Reuses c's storage: a mode changes at every event.
+  const int nb = static_cast<int>(model.bodies.size());
+  std::array<int, kMaxBodies> root, fill;
+  for (int b = 0; b < nb; ++b) root[b] = b;
+  auto find = [&](int b) {
+    while (root[b] != b) b = root[b] = root[root[b]];
+    return b;
+  };
+  auto weld = [&](const Joint& j) { root[find(j.child)] = find(j.parent); };
+  const bool epj_welded = layout.epj_row >= 0 && (mode.epj == EpjState::shut || mode.epj == EpjState::relocked);
+  if (epj_welded) weld(model.joints[model.epj_joint]);
+  for (std::size_t s = 0; s < model.stops.size(); ++s)
+    if (mode.stops[s] == StopState::locked) weld(model.joints[model.stops[s].joint]);
+
+  c.count = 0;
+  c.of_body.assign(nb, -1);
+  for (int b = 0; b < nb; ++b)  // numbered by their first body
+    if (find(b) == b) c.of_body[b] = c.count++;
+  for (int b = 0; b < nb; ++b) c.of_body[b] = c.of_body[find(b)];
+  c.first.assign(c.count + 1, 0);
+  for (int b = 0; b < nb; ++b) ++c.first[c.of_body[b] + 1];
+  for (int k = 0; k < c.count; ++k) fill[k] = c.first[k + 1] += c.first[k];
+  c.members.resize(nb);
+  for (int b = nb - 1; b >= 0; --b) c.members[--fill[c.of_body[b]]] = b;
+
+  constexpr int kDropped = -2;
+  c.row.assign(layout.rows, -1);
+  for (std::size_t j = 0; j < model.joints.size(); ++j)
+    if (c.of_body[model.joints[j].parent] == c.of_body[model.joints[j].child]) c.row[2 * j] = c.row[2 * j + 1] = kDropped;
+  if (epj_welded) c.row[layout.epj_row] = kDropped;
+  for (std::size_t s = 0; s < model.stops.size(); ++s)
+    if (mode.stops[s] == StopState::locked) c.row[layout.stop_row[s]] = kDropped;
+  c.rows = 0;
+  for (int& r : c.row) r = r == kDropped ? -1 : c.rows++;
+
+  c.rows_of_cluster.resize(c.count);
+  for (auto& rows : c.rows_of_cluster) rows.clear();
+  for (int b = 0; b < nb; ++b)
+    for (int r : rows_of_body[b])
+      if (c.row[r] >= 0) c.rows_of_cluster[c.of_body[b]].push_back(c.row[r]);
+  for (auto& rows : c.rows_of_cluster) {
+    std::sort(rows.begin(), rows.end());
+    rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
+  }
+}
+
 namespace {
+
+// The coordinates the rows are written in: each body's own (x, y, theta of its CoM).
+struct BodyCoordinates {
+  static constexpr bool kResiduals = true;
+  const Eigen::VectorXd& v;
+  int column(int b) const { return 3 * b; }
+  Vec2 arm(const Rotations& R, int b, const Vec2& local) const { return R.arm(b, local); }
+  double rate(int b) const { return v[3 * b + 2]; }
+  int row(int r) const { return r; }
+};
+
+// Or its cluster's (Clusters): arms from the cluster's CoM, the rows inside a cluster left out.
+struct ClusterCoordinates {
+  static constexpr bool kResiduals = false;
+  const ClusterFrame& f;
+  int column(int b) const { return 3 * f.clusters->of_body[b]; }
+  Vec2 arm(const Rotations& R, int b, const Vec2& local) const { return R.arm(b, local) + f.offset[b]; }
+  double rate(int b) const { return f.rate[f.clusters->of_body[b]]; }
+  int row(int r) const { return f.clusters->row[r]; }
+};
 
 // Row pair for "point of body b minus something": d(P)/dq and the centripetal term. Returns
 // the point's arm from the body's CoM in world axes.
-Vec2 point_rows(const Rotations& R, const Eigen::VectorXd& v, int b, const Vec2& local, double sign, int row,
+template <class Coordinates>
+Vec2 point_rows(const Coordinates& X, const Rotations& R, int b, const Vec2& local, double sign, int row,
                 ConstraintEval& out) {
-  const Vec2 r = R.arm(b, local);
-  const double w = v[3 * b + 2];
+  const Vec2 r = X.arm(R, b, local);
+  const double w = X.rate(b);
   const Eigen::Index m = out.J.rows();
+  const int col = X.column(b);
   double* J = out.J.data() + row;  // column-major: (row, col) at row + col m
-  J[3 * b * m] += sign;
-  J[1 + (3 * b + 1) * m] += sign;
-  J[(3 * b + 2) * m] += sign * -r.y();
-  J[1 + (3 * b + 2) * m] += sign * r.x();
+  J[col * m] += sign;
+  J[1 + (col + 1) * m] += sign;
+  J[(col + 2) * m] += sign * -r.y();
+  J[1 + (col + 2) * m] += sign * r.x();
   const double centripetal = sign * -w * w;
   out.gamma[row] += centripetal * r.x();
   out.gamma[row + 1] += centripetal * r.y();
   return r;
 }
 
-void angle_row(int parent, int child, double scale, int row, ConstraintEval& out) {
-  out.J(row, 3 * child + 2) += scale;
-  out.J(row, 3 * parent + 2) -= scale;
+template <class Coordinates>
+void angle_row(const Coordinates& X, int parent, int child, double scale, int row, ConstraintEval& out) {
+  out.J(row, X.column(child) + 2) += scale;
+  out.J(row, X.column(parent) + 2) -= scale;
+}
+
+template <class Coordinates>
+void fill_rows(const Model& model, const Mode& mode, const RowLayout& layout, const Coordinates& X, const Rotations& R,
+               const Eigen::VectorXd& q, ConstraintEval& out) {
+  constexpr bool residuals = Coordinates::kResiduals;
+  out.J.setZero();
+  if constexpr (residuals) out.c.setZero();
+  out.gamma.setZero();
+  int layout_row = 0;
+  for (const Joint& j : model.joints) {
+    const int row = X.row(layout_row);
+    layout_row += 2;
+    if (row < 0) continue;
+    const Vec2 parent_arm = point_rows(X, R, j.parent, j.parent_point, +1.0, row, out);
+    const Vec2 child_arm = point_rows(X, R, j.child, j.child_point, -1.0, row, out);
+    if constexpr (residuals) out.c.segment<2>(row) = body_com(q, j.parent) + parent_arm - body_com(q, j.child) - child_arm;
+  }
+  for (const Coupling& cp : model.couplings) {
+    const int row = X.row(layout_row++);
+    const Joint& j = model.joints[cp.joint];
+    const Joint& d = model.joints[cp.driver];
+    angle_row(X, j.parent, j.child, 1.0, row, out);
+    angle_row(X, d.parent, d.child, -cp.ratio, row, out);
+    if constexpr (residuals) out.c[row] = joint_angle(model, q, cp.joint) - cp.ratio * joint_angle(model, q, cp.driver) - cp.offset;
+  }
+  if (layout.epj_row >= 0 && X.row(layout.epj_row) >= 0) {  // phi - phi0 >= 0 (held at 0 while shut or relocked)
+    const int row = X.row(layout.epj_row);
+    const Joint& j = model.joints[model.epj_joint];
+    angle_row(X, j.parent, j.child, model.epj.sense, row, out);
+    if constexpr (residuals) out.c[row] = epj_opening(model, q);
+  }
+  for (std::size_t s = 0; s < model.stops.size(); ++s) {
+    if (layout.stop_row[s] < 0 || X.row(layout.stop_row[s]) < 0) continue;
+    const int row = X.row(layout.stop_row[s]);
+    const JointStop& st = model.stops[s];
+    const Joint& j = model.joints[st.joint];
+    angle_row(X, j.parent, j.child, -st.side, row, out);  // c = side (limit - q) >= 0
+    if constexpr (residuals) out.c[row] = st.side * (st.limit - joint_angle(model, q, st.joint));
+  }
+  if (layout.foot_row >= 0) {
+    const int row = X.row(layout.foot_row);
+    const BodyPoint& f = model.foot.point;
+    const Vec2 foot_arm = point_rows(X, R, f.body, f.local, +1.0, row, out);
+    if constexpr (residuals) out.c.segment<2>(row) = body_com(q, f.body) + foot_arm - mode.foot_anchor;
+  }
+  for (std::size_t k = 0; k < model.contacts.size(); ++k) {
+    if (layout.contact_row[k] < 0) continue;
+    const int row = X.row(layout.contact_row[k]);
+    const BodyPoint& p = model.contacts[k];
+    const Vec2 a = X.arm(R, p.body, p.local);
+    const double w = X.rate(p.body);
+    out.J(row, X.column(p.body) + 1) += 1.0;
+    out.J(row, X.column(p.body) + 2) += a.x();
+    out.gamma[row] += -w * w * a.y();
+    if constexpr (residuals) out.c[row] = q[3 * p.body + 1] + a.y();
+  }
 }
 
 }  // namespace
@@ -105,53 +234,12 @@ void evaluate_constraints(const Model& model, const Mode& mode, const RowLayout&
 
 void evaluate_constraints(const Model& model, const Mode& mode, const RowLayout& layout, const Rotations& R,
                           const Eigen::VectorXd& q, const Eigen::VectorXd& v, ConstraintEval& out) {
-  out.J.setZero();
-  out.c.setZero();
-  out.gamma.setZero();
-  int row = 0;
-  for (const Joint& j : model.joints) {
-    const Vec2 parent_arm = point_rows(R, v, j.parent, j.parent_point, +1.0, row, out);
-    const Vec2 child_arm = point_rows(R, v, j.child, j.child_point, -1.0, row, out);
-    out.c.segment<2>(row) = body_com(q, j.parent) + parent_arm - body_com(q, j.child) - child_arm;
-    row += 2;
-  }
-  for (const Coupling& cp : model.couplings) {
-    const Joint& j = model.joints[cp.joint];
-    const Joint& d = model.joints[cp.driver];
-    angle_row(j.parent, j.child, 1.0, row, out);
-    angle_row(d.parent, d.child, -cp.ratio, row, out);
-    out.c[row] = joint_angle(model, q, cp.joint) - cp.ratio * joint_angle(model, q, cp.driver) - cp.offset;
-    ++row;
-  }
-  if (layout.epj_row >= 0) {  // phi - phi0 >= 0 (held at 0 while shut or relocked)
-    const Joint& j = model.joints[model.epj_joint];
-    angle_row(j.parent, j.child, model.epj.sense, layout.epj_row, out);
-    out.c[layout.epj_row] = epj_opening(model, q);
-  }
-  for (std::size_t s = 0; s < model.stops.size(); ++s) {
-    const int r = layout.stop_row[s];
-    if (r < 0) continue;
-    const JointStop& st = model.stops[s];
-    const Joint& j = model.joints[st.joint];
-    angle_row(j.parent, j.child, -st.side, r, out);  // c = side (limit - q) >= 0
-    out.c[r] = st.side * (st.limit - joint_angle(model, q, st.joint));
-  }
-  if (layout.foot_row >= 0) {
-    const BodyPoint& f = model.foot.point;
-    const Vec2 foot_arm = point_rows(R, v, f.body, f.local, +1.0, layout.foot_row, out);
-    out.c.segment<2>(layout.foot_row) = body_com(q, f.body) + foot_arm - mode.foot_anchor;
-  }
-  for (std::size_t k = 0; k < model.contacts.size(); ++k) {
-    const int r = layout.contact_row[k];
-    if (r < 0) continue;
-    const BodyPoint& p = model.contacts[k];
-    const Vec2 a = R.arm(p.body, p.local);
-    const double w = v[3 * p.body + 2];
-    out.J(r, 3 * p.body + 1) += 1.0;
-    out.J(r, 3 * p.body + 2) += a.x();
-    out.gamma[r] += -w * w * a.y();
-    out.c[r] = q[3 * p.body + 1] + a.y();
-  }
+  fill_rows(model, mode, layout, BodyCoordinates{v}, R, q, out);
+}
+
+void evaluate_merged_constraints(const Model& model, const Mode& mode, const RowLayout& layout, const Rotations& R,
+                                 const Eigen::VectorXd& q, const ClusterFrame& frame, ConstraintEval& out) {
+  fill_rows(model, mode, layout, ClusterCoordinates{frame}, R, q, out);
 }
 
 }  // namespace jumpsim

@@ -49,6 +49,11 @@ double height(const Rotations& R, const Eigen::VectorXd& q, const BodyPoint& p) 
   return q[3 * p.body + 1] + R.arm(p.body, p.local).y();
 }
 
+// Its vertical velocity.
+double height_rate(const Rotations& R, const Eigen::VectorXd& v, const BodyPoint& p) {
+  return v[3 * p.body + 1] + v[3 * p.body + 2] * R.arm(p.body, p.local).x();
+}
+
 double distance_guard(double d, bool armed) { return armed ? d : d + kPenetration; }
 
 double stop_distance(const Model& m, const Eigen::VectorXd& q, int s) {
@@ -72,7 +77,7 @@ namespace {
 // Fills g from the constraint forces `lambda` (null: the forces could not be solved, and the
 // force guards are off); returns the smallest magnitude of a guard computed from them.
 double fill_guards(const Workspace& ws, const HybridState& h, double t, const Rotations& R, const Eigen::VectorXd& q,
-                   const Eigen::VectorXd& v, const double* lambda, double* g) {
+                   const Eigen::VectorXd& v, const double* lambda, double* g, double* rates) {
   const Model& m = *ws.model;
   const GuardTable gt = guard_table(m);
   const Mode& mode = ws.mode;
@@ -93,15 +98,26 @@ double fill_guards(const Workspace& ws, const HybridState& h, double t, const Ro
         g[gt.epj] = m.epj.release.time - t;
       break;
     case EpjState::at_stop: g[gt.epj] = force(L.epj_row); break;
-    case EpjState::open: g[gt.epj] = distance_guard(epj_opening(m, q), h.armed[gt.epj]); break;
+    case EpjState::open:
+      g[gt.epj] = distance_guard(epj_opening(m, q), h.armed[gt.epj]);
+      if (rates) rates[gt.epj] = m.epj.sense * joint_rate(m, v, m.epj_joint);
+      break;
     case EpjState::relocked: g[gt.epj] = kOff; break;
   }
-  for (std::size_t k = 0; k < m.contacts.size(); ++k)
-    g[gt.contact0 + k] = mode.contact_active[k] ? force(L.contact_row[k])
-                                                : distance_guard(height(R, q, m.contacts[k]), h.armed[gt.contact0 + k]);
+  for (std::size_t k = 0; k < m.contacts.size(); ++k) {
+    if (mode.contact_active[k]) {
+      g[gt.contact0 + k] = force(L.contact_row[k]);
+      continue;
+    }
+    g[gt.contact0 + k] = distance_guard(height(R, q, m.contacts[k]), h.armed[gt.contact0 + k]);
+    if (rates) rates[gt.contact0 + k] = height_rate(R, v, m.contacts[k]);
+  }
   for (std::size_t s = 0; s < m.stops.size(); ++s) {
     switch (mode.stops[s]) {
-      case StopState::free: g[gt.stop0 + s] = distance_guard(stop_distance(m, q, s), h.armed[gt.stop0 + s]); break;
+      case StopState::free:
+        g[gt.stop0 + s] = distance_guard(stop_distance(m, q, s), h.armed[gt.stop0 + s]);
+        if (rates) rates[gt.stop0 + s] = -m.stops[s].side * joint_rate(m, v, m.stops[s].joint);
+        break;
       case StopState::at_stop: g[gt.stop0 + s] = force(L.stop_row[s]); break;
       case StopState::locked: g[gt.stop0 + s] = kOff; break;
     }
@@ -113,6 +129,7 @@ double fill_guards(const Workspace& ws, const HybridState& h, double t, const Ro
     g[gt.slip_backward] = lambda ? from_forces(m.foot.mu * normal + tangential) : kOff;
   } else {
     g[gt.foot] = distance_guard(height(R, q, m.foot.point), h.armed[gt.foot]);
+    if (rates) rates[gt.foot] = height_rate(R, v, m.foot.point);
     g[gt.slip_forward] = g[gt.slip_backward] = kOff;
   }
   g[gt.apex] = h.airborne ? momentum(m, q, v).com_velocity.y() : kOff;
@@ -122,16 +139,16 @@ double fill_guards(const Workspace& ws, const HybridState& h, double t, const Ro
 }  // namespace
 
 void evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
-                     double* g, const Eigen::VectorXd* step_forces) {
+                     double* g, const Eigen::VectorXd* step_forces, double* rates) {
   const Rotations R(q);
   if (!needs_forces(ws.mode)) {
-    fill_guards(ws, h, t, R, q, v, nullptr, g);
+    fill_guards(ws, h, t, R, q, v, nullptr, g, rates);
     return;
   }
   // Forces far from zero decide the guards' signs as well as the exact ones would.
-  if (step_forces && fill_guards(ws, h, t, R, q, v, step_forces->data(), g) > kStepForceMargin) return;
+  if (step_forces && fill_guards(ws, h, t, R, q, v, step_forces->data(), g, rates) > kStepForceMargin) return;
   const bool solved = solve_constraint_forces(ws, R, q, v);
-  fill_guards(ws, h, t, R, q, v, solved ? ws.lambda.data() : nullptr, g);
+  fill_guards(ws, h, t, R, q, v, solved ? ws.lambda.data() : nullptr, g, rates);
 }
 
 namespace {
@@ -168,6 +185,7 @@ void list_root_slots(const Workspace& ws, const HybridState& h, RootSlots& slots
   const Mode& mode = ws.mode;
   slots.begin.clear();
   slots.members.clear();
+  slots.approach.clear();
   // One slot for the guards g of [first, end) that `take` accepts, if any does.
   auto group = [&](int first, int end, auto&& take) {
     const int begin = static_cast<int>(slots.members.size());
@@ -176,30 +194,53 @@ void list_root_slots(const Workspace& ws, const HybridState& h, RootSlots& slots
     if (static_cast<int>(slots.members.size()) > begin) slots.begin.push_back(begin);
   };
   auto single = [&](int g) { group(g, g + 1, [](int) { return true; }); };
+  // A slot of distances, if the last group made one, gets its closest-approach slot.
+  auto watch_distances = [&](std::size_t slots_before) {
+    if (slots.begin.size() > slots_before) slots.approach.push_back(static_cast<int>(slots_before));
+  };
   auto contact_on_ground = [&](int g) { return mode.contact_active[g - gt.contact0] != 0; };
   auto stop_is = [&](StopState state) { return [&, state](int g) { return mode.stops[g - gt.stop0] == state; }; };
-  if (m.has_epj() && m.epj.enabled && mode.epj != EpjState::relocked) single(gt.epj);
+  if (m.has_epj() && m.epj.enabled && mode.epj != EpjState::relocked) {
+    const std::size_t before = slots.begin.size();
+    single(gt.epj);
+    if (mode.epj == EpjState::open) watch_distances(before);  // phi - phi0
+  }
+  std::size_t before = slots.begin.size();
   group(gt.contact0, gt.stop0, [&](int g) { return !contact_on_ground(g); });  // heights
+  watch_distances(before);
   group(gt.contact0, gt.stop0, contact_on_ground);                              // normal forces
+  before = slots.begin.size();
   group(gt.stop0, gt.foot, stop_is(StopState::free));                           // distances to the limits
+  watch_distances(before);
   group(gt.stop0, gt.foot, stop_is(StopState::at_stop));                        // stop moments
+  before = slots.begin.size();
   single(gt.foot);
+  if (!mode.foot_pinned) watch_distances(before);                              // its height
   if (mode.foot_pinned) group(gt.slip_forward, gt.slip_backward + 1, [](int) { return true; });
   if (h.airborne) single(gt.apex);
   slots.begin.push_back(static_cast<int>(slots.members.size()));
 }
 
-void gather_root_slots(const RootSlots& slots, const double* guards, double* out) {
-  for (int s = 0, n = slots.count(); s < n; ++s) {
+int lowest_member(const RootSlots& slots, int s, const double* guards) {
+  int lowest = slots.members[slots.begin[s]];
+  for (int i = slots.begin[s] + 1; i < slots.begin[s + 1]; ++i)
+    if (guards[slots.members[i]] < guards[lowest]) lowest = slots.members[i];
+  return lowest;
+}
+
+void gather_root_slots(const RootSlots& slots, const double* guards, const double* rates, double* out) {
+  const int n = slots.guard_slots();
+  for (int s = 0; s < n; ++s) {
     double lowest = guards[slots.members[slots.begin[s]]];
     for (int i = slots.begin[s] + 1; i < slots.begin[s + 1]; ++i) lowest = std::min(lowest, guards[slots.members[i]]);
     out[s] = lowest;
   }
+  for (std::size_t i = 0; i < slots.approach.size(); ++i) out[n + i] = -rates[lowest_member(slots, slots.approach[i], guards)];
 }
 
 void fired_guards(const RootSlots& slots, const int* roots, const double* guards, std::vector<std::uint8_t>& fired) {
   std::fill(fired.begin(), fired.end(), 0);
-  for (int s = 0, n = slots.count(); s < n; ++s) {
+  for (int s = 0, n = slots.guard_slots(); s < n; ++s) {
     if (roots[s] == 0) continue;
     const int first = slots.begin[s], end = slots.begin[s + 1];
     if (!slots.grouped(s)) {

@@ -74,8 +74,9 @@ struct HybridState {
 // tests/test_events.cpp). So such a guard has the exact guard's sign, and a guard close to
 // zero, where the sign and the root search need the exact value, is solved for. This saves
 // one constraint solve per step while something touches the ground.
+// rates (if given) gets the time derivative of every distance guard of the mode.
 void evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
-                     double* out, const Eigen::VectorXd* step_forces = nullptr);
+                     double* out, const Eigen::VectorXd* step_forces = nullptr, double* rates = nullptr);
 
 // The root functions CVODE watches in one phase. Each is the lowest of a set of guards of
 // one kind: the heights of the contacts off the ground, the normal forces of those on it,
@@ -86,23 +87,39 @@ void evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eigen:
 // events are those of one root function per guard; fired_guards tells which fired. Guards
 // that cannot fire in the mode (a disabled or relocked EPJ, a locked stop, the slips once
 // the foot is up, the apex before take-off) are left out.
+//
+// CVODE sees a root only where a root function changes sign between two step ends, so a
+// distance that dips below zero and comes back within one step (a grazing touch, a relock
+// whose module barely reaches phi0) would go unseen, and whether it is seen would depend on
+// where the steps fall. So every slot of distances also has a closest-approach slot after
+// the guard slots: minus the rate of its lowest distance, which falls through zero where
+// that distance is at a minimum. At such a root the distance is either still positive (a
+// near miss: nothing happens) or not, and then the crossing lies between the step's start
+// and the minimum, where the simulator locates it on CVODE's interpolant.
 struct RootSlots {
-  std::vector<int> begin;    // slot s holds members[begin[s]] .. members[begin[s + 1] - 1]
-  std::vector<int> members;  // guard indices (GuardTable)
-  int count() const { return static_cast<int>(begin.size()) - 1; }
+  std::vector<int> begin;     // guard slot s holds members[begin[s]] .. members[begin[s + 1] - 1]
+  std::vector<int> members;   // guard indices (GuardTable)
+  std::vector<int> approach;  // closest-approach slot guard_slots() + i watches guard slot approach[i]
+  int guard_slots() const { return static_cast<int>(begin.size()) - 1; }
+  int count() const { return guard_slots() + static_cast<int>(approach.size()); }
   bool grouped(int s) const { return begin[s + 1] - begin[s] > 1; }
 };
 
 // The slots of the current mode (at a phase's start; reuses the slots' storage).
 void list_root_slots(const Workspace& ws, const HybridState& h, RootSlots& slots);
 
-// out[s] = the lowest of slot s's guard values (guards: indexed by GuardTable).
-void gather_root_slots(const RootSlots& slots, const double* guards, double* out);
+// The member of guard slot s with the lowest value.
+int lowest_member(const RootSlots& slots, int s, const double* guards);
 
-// The guards behind the slots CVODE reports (roots: per slot, non-zero where it fired),
-// fired[g] = 1, the others 0: a slot of one guard fires it; a grouped slot fires each of its
-// guards at or below zero at the root (guards: their values there, needed only if a grouped
-// slot fired), such as every contact that reached the ground with the first.
+// out[s] = the lowest of guard slot s's guard values, and minus the rate of that lowest
+// guard for a closest-approach slot (guards and rates: indexed by GuardTable).
+void gather_root_slots(const RootSlots& slots, const double* guards, const double* rates, double* out);
+
+// The guards behind the guard slots CVODE reports (roots: per slot, non-zero where it
+// fired), fired[g] = 1, the others 0: a slot of one guard fires it; a grouped slot fires each
+// of its guards at or below zero at the root (guards: their values there, needed only if a
+// grouped slot fired), such as every contact that reached the ground with the first. The
+// closest-approach slots fire no guard.
 void fired_guards(const RootSlots& slots, const int* roots, const double* guards, std::vector<std::uint8_t>& fired);
 
 // Arms every distance guard of the current mode whose distance is clear of zero and

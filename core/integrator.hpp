@@ -38,6 +38,7 @@ struct Integrator {
   std::vector<int> directions;  // per slot: every guard fires on a decreasing crossing
   std::vector<std::uint8_t> fired;  // per guard, from the roots
   std::vector<double> guards;  // every guard's value (GuardTable) root_fn computed last, at guards_time
+  std::vector<double> rates;   // the rates of the distance guards among them
   double guards_time = 0;
   int n = 0;
   bool bdf = false;

@@ -69,8 +69,8 @@ int root_fn(realtype t, N_Vector y, realtype* g, void* user) {
   load_state(ws, N_VGetArrayPointer(y));
   // CVODE evaluates the guards at a step's end right after that step's last right-hand side.
   const bool reuse = t == ws.step_lambda_time && !I.exact_force_guards;
-  evaluate_guards(ws, *I.hybrid, t, ws.q, ws.v, I.guards.data(), reuse ? &ws.step_lambda : nullptr);
-  gather_root_slots(I.slots, I.guards.data(), g);
+  evaluate_guards(ws, *I.hybrid, t, ws.q, ws.v, I.guards.data(), reuse ? &ws.step_lambda : nullptr, I.rates.data());
+  gather_root_slots(I.slots, I.guards.data(), I.rates.data(), g);
   I.guards_time = t;  // for the arming at the step's end
   return 0;
 }
@@ -143,15 +143,17 @@ void create_integrator(Workspace& ws, const Model& m) {
   if (!I.nls) throw std::runtime_error("SUNNonlinSol_FixedPoint failed");
   check(CVodeSetNonlinearSolver(I.mem, I.nls), "CVodeSetNonlinearSolver");
   if (bdf) check(CVodeSetProjFn(I.mem, project_fn), "CVodeSetProjFn");
-  // Every guard its own slot is the most a phase can have (list_root_slots); each phase
-  // gives CVODE its own (integrate_phase).
+  // Every guard its own slot, each with a closest-approach slot, is more than a phase can have
+  // (list_root_slots); each phase gives CVODE its own (integrate_phase).
   const GuardTable gt = guard_table(m);
-  I.roots.assign(gt.count, 0);
-  I.directions.assign(gt.count, -1);
+  I.roots.assign(2 * gt.count, 0);
+  I.directions.assign(2 * gt.count, -1);
   I.fired.assign(gt.count, 0);
   I.guards.assign(gt.count, 0.0);
+  I.rates.assign(gt.count, 0.0);
   I.slots.begin.reserve(gt.count + 1);
   I.slots.members.reserve(gt.count);
+  I.slots.approach.reserve(gt.count);
   check(CVodeSetNoInactiveRootWarn(I.mem), "CVodeSetNoInactiveRootWarn");
   ws.integrator = std::move(integ);
 }
@@ -159,7 +161,7 @@ void create_integrator(Workspace& ws, const Model& m) {
 }  // namespace
 
 bool integrator_fits(const Integrator& I, const Model& m) {
-  return I.n == 2 * m.dof_coordinates() + 1 && static_cast<int>(I.roots.size()) == guard_table(m).count &&
+  return I.n == 2 * m.dof_coordinates() + 1 && static_cast<int>(I.guards.size()) == guard_table(m).count &&
          I.bdf == (m.solver.method == IntegrationMethod::bdf);
 }
 
@@ -202,6 +204,8 @@ class Run {
   void after_reset(double t, Eigen::VectorXd& q, Eigen::VectorXd& v, bool impact);
   void sample_until(double t_end, bool inclusive);
   bool integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v);
+  bool resolve_closest_approach(double t_before, double& t_root);
+  double watched_distance(int slot, double t);
   void ballistic_finish(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v);
   void finish(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v);
   bool rigid(const Eigen::VectorXd& q) { return free_dof(ws_, q, ws_.layout.internal_rows) == 3; }
@@ -311,6 +315,7 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
     }
     if (flag == CV_ROOT_RETURN) {
       check(CVodeGetRootInfo(I.mem, I.roots.data()), "CVodeGetRootInfo");
+      if (!resolve_closest_approach(t, t_reached)) continue;  // a near miss
       sample_until(t_reached, false);  // the rows before the event, in time order
     }
     t = t_reached;
@@ -386,6 +391,79 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
       return false;
     }
   }
+}
+
+// The lowest distance of guard slot `slot` at time t within CVODE's last step (interpolated);
+// leaves the state at t in I.y.
+double Run::watched_distance(int slot, double t) {
+  Integrator& I = *ws_.integrator;
+  check(CVodeGetDky(I.mem, t, 0, I.y), "CVodeGetDky");
+  const double* y = N_VGetArrayPointer(I.y);
+  ws_.q = Eigen::Map<const Eigen::VectorXd>(y, ws_.n);
+  ws_.v = Eigen::Map<const Eigen::VectorXd>(y + ws_.n, ws_.n);
+  evaluate_guards(ws_, h_, t, ws_.q, ws_.v, I.guards.data(), nullptr, I.rates.data());
+  I.guards_time = t;
+  return I.guards[lowest_member(I.slots, slot, I.guards.data())];
+}
+
+// At a root return (I.roots, I.y at t_root) in which a closest-approach slot fired (see
+// RootSlots): false if every watched distance is still positive at its minimum, a near miss
+// after which integration goes on. Otherwise a distance crossed zero between the later of
+// t_before and the step's start, where it was positive, and the minimum: the crossing is
+// located on CVODE's interpolant to CVODE's own root tolerance, t_root and I.y move back to
+// it, and I.roots holds that slot alone (the roots found later in the step lie past it, and
+// integration from the reset finds them again if they still happen). True otherwise too.
+bool Run::resolve_closest_approach(double t_before, double& t_root) {
+  Integrator& I = *ws_.integrator;
+  const int guard_slots = I.slots.guard_slots();
+  bool approach_fired = false;
+  for (int s = guard_slots; s < I.slots.count(); ++s) approach_fired |= I.roots[s] != 0;
+  if (!approach_fired) return true;
+  bool guard_fired = false;
+  for (int s = 0; s < guard_slots; ++s) guard_fired |= I.roots[s] != 0;
+  double t_step_end = 0, h_last = 0;
+  check(CVodeGetCurrentTime(I.mem, &t_step_end), "CVodeGetCurrentTime");
+  check(CVodeGetLastStep(I.mem, &h_last), "CVodeGetLastStep");
+  const double t_start = std::max(t_before, t_step_end - h_last);
+  const double tolerance = 100 * std::numeric_limits<double>::epsilon() * std::max(std::abs(t_root), std::abs(h_last));
+  int crossed = -1;
+  double t_crossing = t_root;
+  for (std::size_t i = 0; i < I.slots.approach.size(); ++i) {
+    if (I.roots[guard_slots + i] == 0) continue;
+    const int slot = I.slots.approach[i];
+    if (watched_distance(slot, t_root) > 0) continue;
+    // Illinois on [lo, hi]: positive at lo, at or below zero at hi.
+    double lo = t_start, hi = t_root, g_lo = watched_distance(slot, lo), g_hi = watched_distance(slot, hi);
+    if (!(g_lo > 0)) hi = lo;  // not expected: the guard slot would have seen the sign change
+    int side = 0;
+    while (hi - lo > tolerance && g_lo > 0) {
+      double t_mid = hi - g_hi * (hi - lo) / (g_hi - g_lo);
+      if (!(t_mid > lo && t_mid < hi)) t_mid = 0.5 * (lo + hi);
+      const double g_mid = watched_distance(slot, t_mid);
+      if (g_mid > 0) {
+        lo = t_mid, g_lo = g_mid;
+        if (side == -1) g_hi *= 0.5;
+        side = -1;
+      } else {
+        hi = t_mid, g_hi = g_mid;
+        if (side == +1) g_lo *= 0.5;
+        side = +1;
+      }
+    }
+    if (crossed < 0 || hi < t_crossing) crossed = slot, t_crossing = hi;
+  }
+  if (crossed < 0) {
+    if (guard_fired) {
+      check(CVodeGetDky(I.mem, t_root, 0, I.y), "CVodeGetDky");  // the root state again
+      for (int s = guard_slots; s < I.slots.count(); ++s) I.roots[s] = 0;
+    }
+    return guard_fired;
+  }
+  t_root = t_crossing;
+  watched_distance(crossed, t_root);
+  std::fill(I.roots.begin(), I.roots.begin() + I.slots.count(), 0);
+  I.roots[crossed] = -1;
+  return true;
 }
 
 // Trajectory rows on the output step up to t_end (included or not), interpolated within the

@@ -39,6 +39,20 @@ void Workspace::set_mode(const Mode& new_mode) {
   A.resize(m, m);
   inv_pivot.resize(m);
   rows_by_body(*model, layout, rows_of_body);
+
+  cluster_bodies(*model, mode, layout, rows_of_body, merged.clusters);
+  const int k = merged.clusters.count, mr = merged.clusters.rows;
+  merged.constraints.J.resize(mr, 3 * k);
+  merged.constraints.c.resize(mr);
+  merged.constraints.gamma.resize(mr);
+  merged.inv_mass.resize(3 * k);
+  merged.f.resize(3 * k);
+  merged.a.resize(3 * k);
+  merged.lambda.resize(mr);
+  merged.A.resize(mr, mr);
+  merged.inv_pivot.resize(mr);
+  merged.offset.assign(model->bodies.size(), Vec2::Zero());
+  merged.rate.assign(k, 0.0);
 }
 
 Workspace::~Workspace() = default;

@@ -42,6 +42,18 @@ struct Workspace {
   Eigen::VectorXd inv_pivot;  // 1 / D(i, i)
   std::vector<std::vector<int>> rows_of_body;  // sparsity of J in this mode
   double dissipation = 0;  // W, from the last dynamics evaluation
+
+  // The right-hand side's system with the mode's welds merged (Clusters); its own buffers
+  // beside those of the whole system, which the projections and impacts use.
+  struct Merged {
+    Clusters clusters;
+    ConstraintEval constraints;                  // merged rows x 3 clusters
+    Eigen::VectorXd inv_mass, f, a, lambda;      // per cluster coordinate / merged row
+    Eigen::MatrixXd A;
+    Eigen::VectorXd inv_pivot;
+    std::vector<Vec2> offset;                    // per body (ClusterFrame)
+    std::vector<double> rate;                    // per cluster (ClusterFrame)
+  } merged;
   // The constraint forces of CVODE's last right-hand side and its time (NaN: none in this
   // mode), for the guards at the end of the same step (evaluate_guards).
   Eigen::VectorXd step_lambda;

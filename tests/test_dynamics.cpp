@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
+#include <Eigen/QR>
 
 #include <algorithm>
 #include <cmath>
@@ -135,6 +136,22 @@ std::vector<NamedMode> prototype_modes(const Model& m) {
   return out;
 }
 
+// The multipliers of a weld's rows, which the solve on merged clusters leaves NaN: those
+// that make M a - f - J^T lambda smallest (zero if the solve is right), by least squares.
+VectorXd with_weld_multipliers(const Workspace& ws, const ConstraintEval& ce, const VectorXd& f) {
+  VectorXd lambda = ws.lambda;
+  std::vector<int> dropped;
+  for (int r = 0; r < ws.layout.rows; ++r)
+    if (std::isnan(lambda[r])) dropped.push_back(r), lambda[r] = 0;
+  if (dropped.empty()) return lambda;
+  const VectorXd residual = mass_matrix(ws) * ws.a - f - ce.J.transpose() * lambda;
+  MatrixXd Jd(ws.n, dropped.size());
+  for (std::size_t i = 0; i < dropped.size(); ++i) Jd.col(i) = ce.J.row(dropped[i]).transpose();
+  const VectorXd fitted = Jd.colPivHouseholderQr().solve(residual);
+  for (std::size_t i = 0; i < dropped.size(); ++i) lambda[dropped[i]] = fitted[i];
+  return lambda;
+}
+
 TEST(Dynamics, AccelerationsSatisfyEveryConstraintRow) {
   const Model m = model_from(test::prototype_document());
   std::mt19937 rng(11);
@@ -150,6 +167,7 @@ TEST(Dynamics, AccelerationsSatisfyEveryConstraintRow) {
       const ConstraintEval ce = constraints_at(ws, q, v);
       VectorXd f(ws.n);
       applied_forces(m, q, v, f);
+      ws.lambda = with_weld_multipliers(ws, ce, f);
       // Acceleration level: J a + gamma = 0, relative to the size of the terms that cancel in
       // it (a = M^-1 f + M^-1 J^T lambda; the EPJ spring's internal forces make both large).
       const VectorXd Ja = ce.J * ws.a;
@@ -165,6 +183,58 @@ TEST(Dynamics, AccelerationsSatisfyEveryConstraintRow) {
       EXPECT_LT(std::abs(v.dot(ce.J.transpose() * ws.lambda)), 1e-11 * fscale * v.cwiseAbs().maxCoeff());
     }
   }
+}
+
+// Where welds hold (the EPJ shut or relocked, the leg locked), the right-hand side solves on
+// clusters of welded bodies (Clusters) with the welds' rows left out. Its accelerations and
+// the multipliers of the rows it keeps are those of the whole system's KKT equations
+//   [M J^T; J 0] [a; -lambda] = [f; -gamma]
+// solved densely; the rows it drops are exactly the welds' and the joints' inside a cluster.
+TEST(Dynamics, MergedWeldsGiveTheWholeSystemsAccelerationsAndForces) {
+  const Model m = model_from(test::prototype_document());
+  const int body = m.body_index("body"), frame = m.body_index("rear_frame"), femur = m.body_index("femur"),
+            tibia = m.body_index("tibia");
+  std::mt19937 rng(17);
+  int merged_modes = 0;
+  for (const NamedMode& nm : prototype_modes(m)) {
+    SCOPED_TRACE(nm.name);
+    Workspace ws(m);
+    ws.set_mode(nm.mode);
+    const Clusters& C = ws.merged.clusters;
+    const bool epj_weld = nm.mode.epj == EpjState::shut || nm.mode.epj == EpjState::relocked;
+    const bool leg_weld = std::find(nm.mode.stops.begin(), nm.mode.stops.end(), StopState::locked) != nm.mode.stops.end();
+    EXPECT_EQ(C.of_body[body] == C.of_body[frame], epj_weld);
+    EXPECT_EQ(C.of_body[femur] == C.of_body[tibia], leg_weld);
+    EXPECT_NE(C.of_body[frame], C.of_body[femur]);  // the hip is a joint, never a weld
+    EXPECT_EQ(C.merges(), epj_weld || leg_weld);
+    EXPECT_EQ(C.rows, ws.layout.rows - 3 * (epj_weld + leg_weld));
+    if (!C.merges()) continue;
+    ++merged_modes;
+    for (int trial = 0; trial < 4; ++trial) {
+      const VectorXd q = admissible_pose(ws, rng, trial == 0 ? 0.0 : 0.01);
+      const VectorXd v = admissible_velocity(ws, q, rng, 3.0);
+      ASSERT_TRUE(solve_dynamics(ws, q, v));
+      const ConstraintEval ce = constraints_at(ws, q, v);
+      VectorXd f(ws.n);
+      applied_forces(m, q, v, f);
+      const int n = ws.n, rows = ws.layout.rows;
+      MatrixXd K = MatrixXd::Zero(n + rows, n + rows);
+      K.topLeftCorner(n, n) = mass_matrix(ws);
+      K.topRightCorner(n, rows) = ce.J.transpose();
+      K.bottomLeftCorner(rows, n) = ce.J;
+      VectorXd rhs(n + rows);
+      rhs << f, -ce.gamma;
+      const VectorXd x = K.fullPivLu().solve(rhs);
+      const VectorXd a = x.head(n), lambda = -x.tail(rows);
+      const double a_scale = a.cwiseAbs().maxCoeff(), force_scale = lambda.cwiseAbs().maxCoeff() + f.cwiseAbs().maxCoeff();
+      EXPECT_LT((ws.a - a).cwiseAbs().maxCoeff(), 1e-9 * a_scale);
+      for (int r = 0; r < rows; ++r) {
+        EXPECT_EQ(std::isnan(ws.lambda[r]), C.row[r] < 0) << "row " << r;
+        if (C.row[r] >= 0) EXPECT_NEAR(ws.lambda[r], lambda[r], 1e-9 * force_scale) << "row " << r;
+      }
+    }
+  }
+  EXPECT_GE(merged_modes, 3);
 }
 
 // A hanging chain of ten links (nine joints + the pinned top: 20 rows) takes the factorisation's

@@ -49,7 +49,7 @@ TEST(DynamicsAllocation, RightHandSideGuardsAndProjectionAllocateNothing) {
   HybridState h;
   Eigen::VectorXd q = m.initial_q, v = Eigen::VectorXd::Zero(ws.n);
   v.setConstant(0.1);  // a moving state, so that every velocity term is exercised
-  std::vector<double> g(guard_table(m).count);
+  std::vector<double> g(guard_table(m).count), rates(guard_table(m).count);
   // Warm up: a first evaluation may size nothing, but make sure the mode is set.
   rearm_guards(ws, h, q);
   RootSlots slots;  // listed at a phase's start, which may allocate
@@ -61,8 +61,8 @@ TEST(DynamicsAllocation, RightHandSideGuardsAndProjectionAllocateNothing) {
   allocations = 0;
   for (int i = 0; i < 10; ++i) {
     solve_dynamics(ws, q, v);
-    evaluate_guards(ws, h, 0.0, q, v, g.data());
-    gather_root_slots(slots, g.data(), root_values.data());
+    evaluate_guards(ws, h, 0.0, q, v, g.data(), nullptr, rates.data());
+    gather_root_slots(slots, g.data(), rates.data(), root_values.data());
     project_state(ws, qp, vp, 1e-12);
   }
   counting = false;

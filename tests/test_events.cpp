@@ -31,12 +31,14 @@ Eigen::VectorXd tilted(const Model& m, double theta) {
 // Its contacts are the corners: 0 bottom left, 1 bottom right (the foot is 2 cm right of the
 // centre, on the bottom edge), 2 top right, 3 top left.
 struct Box {
-  Box() : m(model_from(test::box_document())), ws(m), gt(guard_table(m)), g(gt.count) { ws.set_mode(initial_mode(m)); }
+  Box() : m(model_from(test::box_document())), ws(m), gt(guard_table(m)), g(gt.count), rates(gt.count) {
+    ws.set_mode(initial_mode(m));
+  }
   double height(const Eigen::VectorXd& q, int contact) const {
     return world_point(q, m.contacts[contact].body, m.contacts[contact].local).y();
   }
-  const double* guards(const Eigen::VectorXd& q) {
-    evaluate_guards(ws, h, 0.0, q, Eigen::VectorXd::Zero(3), g.data());
+  const double* guards(const Eigen::VectorXd& q, const Eigen::VectorXd& v = Eigen::VectorXd::Zero(3)) {
+    evaluate_guards(ws, h, 0.0, q, v, g.data(), nullptr, rates.data());
     return g.data();
   }
   int contact(int k) const { return gt.contact0 + k; }
@@ -44,7 +46,7 @@ struct Box {
   Workspace ws;
   GuardTable gt;
   HybridState h;
-  std::vector<double> g;
+  std::vector<double> g, rates;
 };
 
 TEST(Events, AGuardOnTheGroundIsDisarmedAndPositive) {
@@ -133,7 +135,8 @@ TEST(Events, GuardsUseTheStepsForcesOnlyWhenTheyAreClearOfZero) {
 
 // The root functions of a phase (list_root_slots): one for the heights of the contacts off
 // the ground, one for the normal forces of those on it, one for the slip margins, each the
-// lowest of its guards; the foot has its own.
+// lowest of its guards; the foot has its own. After them, the closest approach of every slot
+// of distances: minus the rate of its lowest distance.
 TEST(Events, GuardsOfOneKindShareOneRootFunction) {
   Box box;
   const Eigen::VectorXd q = tilted(box.m, 0.01);  // the bottom left corner 1.2 mm down, the right one up
@@ -144,25 +147,38 @@ TEST(Events, GuardsOfOneKindShareOneRootFunction) {
     return std::vector<int>(slots.members.begin() + slots.begin[s], slots.members.begin() + slots.begin[s + 1]);
   };
   // No EPJ, no stops, no apex on the ground.
-  ASSERT_EQ(slots.count(), 3);
+  ASSERT_EQ(slots.guard_slots(), 3);
+  ASSERT_EQ(slots.count(), 4);
   EXPECT_EQ(members(0), (std::vector<int>{box.contact(0), box.contact(1), box.contact(2), box.contact(3)}));
   EXPECT_EQ(members(1), std::vector<int>{box.gt.foot});
   EXPECT_EQ(members(2), (std::vector<int>{box.gt.slip_forward, box.gt.slip_backward}));
+  EXPECT_EQ(slots.approach, std::vector<int>{0});  // the heights; the foot is pinned
   std::vector<double> out(slots.count());
-  const double* g = box.guards(q);
-  gather_root_slots(slots, g, out.data());
+  // Turning clockwise about the foot at 2 rad/s: the bottom left corner, 8 cm left of the
+  // foot, rises at 0.16 m/s (its height rate is omega times its arm's x).
+  const double omega = -2.0;
+  Eigen::VectorXd v(3);
+  const Vec2 arm = q.head<2>() - world_point(q, 0, box.m.foot.point.local);
+  v << omega * perp(arm).x(), omega * perp(arm).y(), omega;
+  const double* g = box.guards(q, v);
+  gather_root_slots(slots, g, box.rates.data(), out.data());
   EXPECT_EQ(out[0], std::min({g[box.contact(0)], g[box.contact(1)], g[box.contact(2)], g[box.contact(3)]}));
   EXPECT_EQ(out[0], g[box.contact(0)]);  // the corner that went down
   EXPECT_EQ(out[1], g[box.gt.foot]);
   EXPECT_EQ(out[2], std::min(g[box.gt.slip_forward], g[box.gt.slip_backward]));
+  const Vec2 corner_arm = world_point(q, 0, box.m.contacts[0].local) - q.head<2>();
+  EXPECT_NEAR(box.rates[box.contact(0)], v[1] + omega * corner_arm.x(), 1e-15);
+  EXPECT_EQ(out[3], -box.rates[box.contact(0)]);  // minus the lowest corner's rate
+  EXPECT_LT(out[3], 0.0);  // rising: past its closest approach
 
   Mode on_corner = box.ws.mode;
   on_corner.contact_active[0] = 1;
   box.ws.set_mode(on_corner);
   list_root_slots(box.ws, box.h, slots);
-  ASSERT_EQ(slots.count(), 4);
+  ASSERT_EQ(slots.guard_slots(), 4);
   EXPECT_EQ(members(0), (std::vector<int>{box.contact(1), box.contact(2), box.contact(3)}));
   EXPECT_EQ(members(1), std::vector<int>{box.contact(0)});  // its normal force
+  EXPECT_EQ(slots.approach, std::vector<int>{0});
 
   Mode flying = box.ws.mode;
   flying.contact_active[0] = 0;
@@ -170,14 +186,16 @@ TEST(Events, GuardsOfOneKindShareOneRootFunction) {
   box.ws.set_mode(flying);
   box.h.airborne = true;
   list_root_slots(box.ws, box.h, slots);
-  ASSERT_EQ(slots.count(), 3);  // no slips in the air, and the apex
+  ASSERT_EQ(slots.guard_slots(), 3);  // no slips in the air, and the apex
   EXPECT_EQ(members(0).size(), 4u);
   EXPECT_EQ(members(1), std::vector<int>{box.gt.foot});
   EXPECT_EQ(members(2), std::vector<int>{box.gt.apex});
+  EXPECT_EQ(slots.approach, (std::vector<int>{0, 1}));  // the corners and the foot
 }
 
 // The prototype at its start (the nose on the ground, the EPJ shut, the foot pinned): six root
-// functions for its 19 guards, and none of them can be zero there.
+// functions for its 19 guards, none of which can be zero there, and the closest approaches
+// of its two slots of distances.
 TEST(Events, ThePrototypesStanceHasSixRootFunctions) {
   const Model m = model_from(test::prototype_document());
   Workspace ws(m);
@@ -187,15 +205,16 @@ TEST(Events, ThePrototypesStanceHasSixRootFunctions) {
   ASSERT_EQ(gt.count, 19);
   RootSlots slots;
   list_root_slots(ws, h, slots);
-  ASSERT_EQ(slots.count(), 6);  // EPJ trigger, heights, the nose's force, free stops, foot, slips
+  ASSERT_EQ(slots.guard_slots(), 6);  // EPJ trigger, heights, the nose's force, free stops, foot, slips
+  EXPECT_EQ(slots.approach, (std::vector<int>{1, 3}));  // closest approaches: the heights, the free stops
   EXPECT_EQ(slots.members[slots.begin[0]], gt.epj);
   EXPECT_EQ(slots.begin[2] - slots.begin[1], static_cast<int>(m.contacts.size()) - 1);
   EXPECT_EQ(slots.begin[3] - slots.begin[2], 1);
   EXPECT_EQ(slots.begin[4] - slots.begin[3], static_cast<int>(m.stops.size()));
-  std::vector<double> g(gt.count), out(slots.count());
-  evaluate_guards(ws, h, 0.0, m.initial_q, Eigen::VectorXd::Zero(ws.n), g.data());
-  gather_root_slots(slots, g.data(), out.data());
-  for (int s = 0; s < slots.count(); ++s) EXPECT_NE(out[s], 0.0) << "slot " << s;
+  std::vector<double> g(gt.count), rates(gt.count), out(slots.count());
+  evaluate_guards(ws, h, 0.0, m.initial_q, Eigen::VectorXd::Zero(ws.n), g.data(), nullptr, rates.data());
+  gather_root_slots(slots, g.data(), rates.data(), out.data());
+  for (int s = 0; s < slots.guard_slots(); ++s) EXPECT_NE(out[s], 0.0) << "slot " << s;
 }
 
 // A grouped root function fires every guard of its group at or below zero, and only those;

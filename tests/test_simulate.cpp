@@ -328,6 +328,64 @@ TEST(Simulate, TorsionOscillatorConservesEnergy) {
 }
 
 
+// A stop the torsion oscillator's swing passes by a hair: q = rest + A cos(omega t) reaches
+// rest - A at T/2, and a stop at rest - A + delta is beyond q only for a window of
+// 2 sqrt(2 delta / A) / omega around it, far shorter than a step. CVODE sees no sign change
+// of the distance at any step's end; the closest-approach root function finds the minimum,
+// and the crossing before it is located near the closed-form time acos(delta / A - 1) / omega.
+// A grazing crossing's time is ill-conditioned: q's rate there is only A omega^2 window / 2
+// (3e-3 rad/s), so the interpolant's ~2e-9 rad error within an 80-step run's 1.3 ms steps
+// moves it by ~7e-7 s (measured; with 1e-6 s steps it is 3e-11 s from the closed form). The
+// hit must fall inside the window, before the lowest point. With the stop a hair beyond the
+// swing instead, nothing happens.
+struct GrazedStop {
+  Torsion o;
+  double amplitude = 0.5;
+  Model model(double delta) const {
+    json doc = o.document(amplitude, 0.1, 1e-10);
+    doc["stops"] = json::array({{{"name", "limit"}, {"joint", "hinge"}, {"min", o.rest - amplitude + delta}, {"lock", true}}});
+    return model_from(doc);
+  }
+};
+
+TEST(Simulate, AStopTheSwingPassesByAHairIsHitAtItsClosedFormTime) {
+  const GrazedStop g;
+  const double delta = 1e-8 * g.amplitude;
+  const Result r = simulate(g.model(delta));
+  ASSERT_EQ(r.status, Status::no_takeoff) << r.message;
+  const double t_hit = std::acos(delta / g.amplitude - 1) / g.o.omega();
+  const double window = 2 * std::sqrt(2 * delta / g.amplitude) / g.o.omega();
+  const double mean_step = 0.1 / static_cast<double>(r.steps);
+  EXPECT_GT(mean_step, 10 * window) << "the steps must be far longer than the window for the test to mean anything";
+  const auto hit = std::find_if(r.events.begin(), r.events.end(), [](const EventRecord& e) { return e.name == "stop:limit"; });
+  ASSERT_NE(hit, r.events.end()) << "the stop was grazed and missed";
+  EXPECT_NEAR(hit->t, t_hit, 1e-6);
+  const double t_lowest = M_PI / g.o.omega();
+  EXPECT_GT(hit->t, t_lowest - window / 2);
+  EXPECT_LT(hit->t, t_lowest);
+}
+
+TEST(Simulate, AStopTheSwingMissesByAHairIsNotHit) {
+  const GrazedStop g;
+  const Result r = simulate(g.model(-1e-8 * g.amplitude));
+  ASSERT_EQ(r.status, Status::no_takeoff) << r.message;
+  for (const EventRecord& e : r.events) EXPECT_NE(e.name, "stop:limit") << "at t = " << e.t;
+}
+
+// The prototype at 2550 N/m is such a case: its module comes back to phi0 and passes it by
+// ~1e-6 rad within a few microseconds. Whatever the step size, it relocks at the same time.
+TEST(Simulate, ARelockByAHairIsFoundWhateverTheSteps) {
+  json doc = test::prototype_document();
+  doc["epj"]["stiffness"] = 2550.0;
+  const Result coarse = simulate(model_from(doc));
+  doc["solver"]["max_step"] = 2e-6;
+  const Result fine = simulate(model_from(doc));
+  ASSERT_EQ(coarse.status, Status::ok) << coarse.message;
+  ASSERT_EQ(fine.status, Status::ok) << fine.message;
+  EXPECT_GT(fine.steps, 10 * coarse.steps) << "the fine run must take far smaller steps";
+  EXPECT_NEAR(coarse.t_relock, fine.t_relock, 1e-8);
+}
+
 // A pinned foot must stay inside its friction cone; when the cone is already violated at the
 // start (a pendulum released far out on a slippery pin) the run must end at once as a slip,
 // not carry on with a foot the ground cannot hold.
