@@ -136,6 +136,24 @@ std::vector<NamedMode> prototype_modes(const Model& m) {
   return out;
 }
 
+// solve_dynamics at an admissible state near the assembled pose (trial 0: at it, moving),
+// with the applied forces and the constraints there.
+struct SolvedState {
+  VectorXd q, v, f;
+  ConstraintEval ce;
+  bool solved = false;
+};
+SolvedState solve_at_random_state(Workspace& ws, std::mt19937& rng, int trial) {
+  SolvedState st;
+  st.q = admissible_pose(ws, rng, trial == 0 ? 0.0 : 0.01);
+  st.v = admissible_velocity(ws, st.q, rng, 3.0);
+  st.solved = solve_dynamics(ws, st.q, st.v);
+  st.ce = constraints_at(ws, st.q, st.v);
+  st.f.resize(ws.n);
+  applied_forces(*ws.model, st.q, st.v, st.f);
+  return st;
+}
+
 // The multipliers of a weld's rows, which the solve on merged clusters leaves NaN: those
 // that make M a - f - J^T lambda smallest (zero if the solve is right), by least squares.
 VectorXd with_weld_multipliers(const Workspace& ws, const ConstraintEval& ce, const VectorXd& f) {
@@ -161,12 +179,10 @@ TEST(Dynamics, AccelerationsSatisfyEveryConstraintRow) {
     ws.set_mode(nm.mode);
     ASSERT_GT(ws.layout.rows, 0);
     for (int trial = 0; trial < 5; ++trial) {
-      const VectorXd q = admissible_pose(ws, rng, trial == 0 ? 0.0 : 0.01);
-      const VectorXd v = admissible_velocity(ws, q, rng, 3.0);
-      ASSERT_TRUE(solve_dynamics(ws, q, v));
-      const ConstraintEval ce = constraints_at(ws, q, v);
-      VectorXd f(ws.n);
-      applied_forces(m, q, v, f);
+      const SolvedState st = solve_at_random_state(ws, rng, trial);
+      ASSERT_TRUE(st.solved);
+      const VectorXd &v = st.v, &f = st.f;
+      const ConstraintEval& ce = st.ce;
       ws.lambda = with_weld_multipliers(ws, ce, f);
       // Acceleration level: J a + gamma = 0, relative to the size of the terms that cancel in
       // it (a = M^-1 f + M^-1 J^T lambda; the EPJ spring's internal forces make both large).
@@ -211,12 +227,10 @@ TEST(Dynamics, MergedWeldsGiveTheWholeSystemsAccelerationsAndForces) {
     if (!C.merges()) continue;
     ++merged_modes;
     for (int trial = 0; trial < 4; ++trial) {
-      const VectorXd q = admissible_pose(ws, rng, trial == 0 ? 0.0 : 0.01);
-      const VectorXd v = admissible_velocity(ws, q, rng, 3.0);
-      ASSERT_TRUE(solve_dynamics(ws, q, v));
-      const ConstraintEval ce = constraints_at(ws, q, v);
-      VectorXd f(ws.n);
-      applied_forces(m, q, v, f);
+      const SolvedState st = solve_at_random_state(ws, rng, trial);
+      ASSERT_TRUE(st.solved);
+      const VectorXd& f = st.f;
+      const ConstraintEval& ce = st.ce;
       const int n = ws.n, rows = ws.layout.rows;
       MatrixXd K = MatrixXd::Zero(n + rows, n + rows);
       K.topLeftCorner(n, n) = mass_matrix(ws);
@@ -230,7 +244,9 @@ TEST(Dynamics, MergedWeldsGiveTheWholeSystemsAccelerationsAndForces) {
       EXPECT_LT((ws.a - a).cwiseAbs().maxCoeff(), 1e-9 * a_scale);
       for (int r = 0; r < rows; ++r) {
         EXPECT_EQ(std::isnan(ws.lambda[r]), C.row[r] < 0) << "row " << r;
-        if (C.row[r] >= 0) EXPECT_NEAR(ws.lambda[r], lambda[r], 1e-9 * force_scale) << "row " << r;
+        if (C.row[r] >= 0) {
+          EXPECT_NEAR(ws.lambda[r], lambda[r], 1e-9 * force_scale) << "row " << r;
+        }
       }
     }
   }
