@@ -3,6 +3,7 @@
 #pragma once
 
 #include "model.hpp"
+#include "trig.hpp"
 
 #include <Eigen/Core>
 
@@ -16,8 +17,8 @@ using Eigen::VectorXd;
 inline Vec2 perp(const Vec2& r) { return {-r.y(), r.x()}; }  // omega x r for unit omega
 inline double cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
 inline Vec2 rotate(double angle, const Vec2& r) {
-  const double c = std::cos(angle), s = std::sin(angle);
-  return {c * r.x() - s * r.y(), s * r.x() + c * r.y()};
+  const SinCos a = sin_cos(angle);  // the same values as Rotations gives
+  return {a.c * r.x() - a.s * r.y(), a.s * r.x() + a.c * r.y()};
 }
 
 constexpr int kMaxBodies = 64;  // the loader refuses more; keeps the hot path on the stack
@@ -25,13 +26,7 @@ constexpr int kMaxBodies = 64;  // the loader refuses more; keeps the hot path o
 // cos and sin of every body's angle, computed once per evaluation of the equations.
 class Rotations {
  public:
-  explicit Rotations(const VectorXd& q) {
-    const int nb = static_cast<int>(q.size() / 3);
-    for (int b = 0; b < nb; ++b) {
-      c_[b] = std::cos(q[3 * b + 2]);
-      s_[b] = std::sin(q[3 * b + 2]);
-    }
-  }
+  explicit Rotations(const VectorXd& q) { sin_cos(q.data() + 2, 3, static_cast<int>(q.size() / 3), s_.data(), c_.data()); }
   Vec2 arm(int b, const Vec2& local) const {
     return {c_[b] * local.x() - s_[b] * local.y(), s_[b] * local.x() + c_[b] * local.y()};
   }
