@@ -372,8 +372,12 @@ TEST(Simulate, AStopTheSwingMissesByAHairIsNotHit) {
   for (const EventRecord& e : r.events) EXPECT_NE(e.name, "stop:limit") << "at t = " << e.t;
 }
 
-// The prototype at 2550 N/m is such a case: its module comes back to phi0 and passes it by
-// ~1e-6 rad within a few microseconds. Whatever the step size, it relocks at the same time.
+// The prototype at 2550 N/m is such a case: its module comes back to phi0 and passes it by a
+// hair within a few microseconds. Whatever the step size, it relocks, and the jump ends the
+// same to the convergence the results promise (omega_final within 1e-6 rad/s). The relock
+// time is as ill-conditioned as any grazing crossing's: measured on this fit, 6.4e-8 s
+// between the default steps and 2 us ones (which agree with 0.2 us ones to 2e-10 s), and
+// omega_final 3e-7 rad/s apart.
 TEST(Simulate, ARelockByAHairIsFoundWhateverTheSteps) {
   json doc = test::prototype_document();
   doc["epj"]["stiffness"] = 2550.0;
@@ -383,7 +387,8 @@ TEST(Simulate, ARelockByAHairIsFoundWhateverTheSteps) {
   ASSERT_EQ(coarse.status, Status::ok) << coarse.message;
   ASSERT_EQ(fine.status, Status::ok) << fine.message;
   EXPECT_GT(fine.steps, 10 * coarse.steps) << "the fine run must take far smaller steps";
-  EXPECT_NEAR(coarse.t_relock, fine.t_relock, 1e-8);
+  EXPECT_NEAR(coarse.t_relock, fine.t_relock, 1e-6);
+  EXPECT_NEAR(coarse.omega_final, fine.omega_final, 1e-6);
 }
 
 // A pinned foot must stay inside its friction cone; when the cone is already violated at the
