@@ -200,6 +200,14 @@ void list_root_slots(const Workspace& ws, const HybridState& h, RootSlots& slots
   };
   auto contact_on_ground = [&](int g) { return mode.contact_active[g - gt.contact0] != 0; };
   auto stop_is = [&](StopState state) { return [&, state](int g) { return mode.stops[g - gt.stop0] == state; }; };
+  // A free stop on a joint a weld holds (the EPJ's opening stop while it is shut) cannot be
+  // reached, and its distance's rate is zero to the last bit, so its closest approach would be
+  // a root function stuck at zero.
+  const Clusters& clusters = ws.merged.clusters;
+  auto free_and_movable = [&](int g) {
+    const Joint& j = m.joints[m.stops[g - gt.stop0].joint];
+    return stop_is(StopState::free)(g) && clusters.of_body[j.parent] != clusters.of_body[j.child];
+  };
   if (m.has_epj() && m.epj.enabled && mode.epj != EpjState::relocked) {
     const std::size_t before = slots.begin.size();
     single(gt.epj);
@@ -210,7 +218,7 @@ void list_root_slots(const Workspace& ws, const HybridState& h, RootSlots& slots
   watch_distances(before);
   group(gt.contact0, gt.stop0, contact_on_ground);                              // normal forces
   before = slots.begin.size();
-  group(gt.stop0, gt.foot, stop_is(StopState::free));                           // distances to the limits
+  group(gt.stop0, gt.foot, free_and_movable);                                  // distances to the limits
   watch_distances(before);
   group(gt.stop0, gt.foot, stop_is(StopState::at_stop));                        // stop moments
   before = slots.begin.size();

@@ -85,8 +85,8 @@ void evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eigen:
 // loop over its root functions at every step, so its cost no longer grows with the points
 // of the outline. The lowest of a set crosses zero when the first of its guards does, so the
 // events are those of one root function per guard; fired_guards tells which fired. Guards
-// that cannot fire in the mode (a disabled or relocked EPJ, a locked stop, the slips once
-// the foot is up, the apex before take-off) are left out.
+// that cannot fire in the mode (a disabled or relocked EPJ, a locked stop, a free stop on a
+// welded joint, the slips once the foot is up, the apex before take-off) are left out.
 //
 // CVODE sees a root only where a root function changes sign between two step ends, so a
 // distance that dips below zero and comes back within one step (a grazing touch, a relock

@@ -315,7 +315,21 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
     }
     if (flag == CV_ROOT_RETURN) {
       check(CVodeGetRootInfo(I.mem, I.roots.data()), "CVodeGetRootInfo");
-      if (!resolve_closest_approach(t, t_reached)) continue;  // a near miss
+      if (!resolve_closest_approach(t, t_reached)) {
+        // A near miss: nothing happens, but CVODE must start afresh from the minimum. Carried
+        // on instead, it checks the root functions at the root and just past it, and one that
+        // is zero at both (the rate of a distance that a reset has just released, zero to
+        // rounding, whose spurious minimum this was) makes it fail (CV_ILL_INPUT).
+        sample_until(t_reached, false);  // CVODE's interpolant is gone after the restart
+        CVodeGetNumRhsEvals(I.mem, &nfe);
+        r_.steps += steps;
+        r_.rhs_evaluations += nfe;
+        t = t_reached;
+        q = Eigen::Map<const Eigen::VectorXd>(y, ws_.n);
+        v = Eigen::Map<const Eigen::VectorXd>(y + ws_.n, ws_.n);
+        restart(I, ws_, t);
+        continue;
+      }
       sample_until(t_reached, false);  // the rows before the event, in time order
     }
     t = t_reached;
@@ -408,7 +422,7 @@ double Run::watched_distance(int slot, double t) {
 
 // At a root return (I.roots, I.y at t_root) in which a closest-approach slot fired (see
 // RootSlots): false if every watched distance is still positive at its minimum, a near miss
-// after which integration goes on. Otherwise a distance crossed zero between the later of
+// (I.y then holds the state there). Otherwise a distance crossed zero between the later of
 // t_before and the step's start, where it was positive, and the minimum: the crossing is
 // located on CVODE's interpolant to CVODE's own root tolerance, t_root and I.y move back to
 // it, and I.roots holds that slot alone (the roots found later in the step lie past it, and

@@ -210,7 +210,10 @@ TEST(Events, ThePrototypesStanceHasSixRootFunctions) {
   EXPECT_EQ(slots.members[slots.begin[0]], gt.epj);
   EXPECT_EQ(slots.begin[2] - slots.begin[1], static_cast<int>(m.contacts.size()) - 1);
   EXPECT_EQ(slots.begin[3] - slots.begin[2], 1);
-  EXPECT_EQ(slots.begin[4] - slots.begin[3], static_cast<int>(m.stops.size()));
+  // The free stops but the EPJ's opening stop, which cannot be reached while the EPJ is shut.
+  ASSERT_EQ(m.stops.size(), 2u);
+  EXPECT_EQ(slots.begin[4] - slots.begin[3], 1);
+  EXPECT_EQ(m.stops[slots.members[slots.begin[3]] - gt.stop0].name, "leg_extension");
   std::vector<double> g(gt.count), rates(gt.count), out(slots.count());
   evaluate_guards(ws, h, 0.0, m.initial_q, Eigen::VectorXd::Zero(ws.n), g.data(), nullptr, rates.data());
   gather_root_slots(slots, g.data(), rates.data(), out.data());
