@@ -1165,9 +1165,9 @@ TEST(ModuleOrigin, MovingTheJointLeavesTheRigidRobotAlone) {
   const double x0 = doc["epj"]["joint_x"], y0 = doc["epj"]["joint_y"];
   doc["epj"]["enabled"] = false;
   const Result moving_module_base = run(doc);
-  // (2 mm forward: moving the module back or up tilts the calibrated prototype's crouched body
-  // into the ground.)
-  const Result moving_module = run(at_joint(doc, x0 + 0.002, y0));
+  // (1 mm down: the calibrated prototype's crouched body lies flat, its tail a nanometre above
+  // the ground, and some moves, such as 0.5 mm forward, tilt the tail into it.)
+  const Result moving_module = run(at_joint(doc, x0, y0 - 0.001));
   ASSERT_EQ(moving_module_base.status, Status::ok) << moving_module_base.message;
   // Without module_origin the module, leg and foot move with O: another robot.
   EXPECT_GT(std::abs(moving_module.omega_final - moving_module_base.omega_final), 1e-3);
@@ -1176,6 +1176,7 @@ TEST(ModuleOrigin, MovingTheJointLeavesTheRigidRobotAlone) {
   const Result base = run(doc);
   ASSERT_EQ(base.status, Status::ok) << base.message;
   for (const auto& [dx, dy] : std::vector<std::pair<double, double>>{{-0.005, 0.0}, {0.004, 0.002}, {0.0, -0.003}}) {
+    SCOPED_TRACE(std::to_string(dx) + ", " + std::to_string(dy));
     const Result moved = run(at_joint(doc, x0 + dx, y0 + dy));
     ASSERT_EQ(moved.status, Status::ok) << moved.message;
     // The same rigid robot; only the welded joint's rows differ, so the results agree to the
