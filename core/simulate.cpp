@@ -445,9 +445,10 @@ bool Run::resolve_closest_approach(double t_before, double& t_root) {
   for (std::size_t i = 0; i < I.slots.approach.size(); ++i) {
     if (I.roots[guard_slots + i] == 0) continue;
     const int slot = I.slots.approach[i];
-    if (watched_distance(slot, t_root) > 0) continue;
+    double g_hi = watched_distance(slot, t_root);
+    if (g_hi > 0) continue;
     // Illinois on [lo, hi]: positive at lo, at or below zero at hi.
-    double lo = t_start, hi = t_root, g_lo = watched_distance(slot, lo), g_hi = watched_distance(slot, hi);
+    double lo = t_start, hi = t_root, g_lo = watched_distance(slot, lo);
     if (!(g_lo > 0)) hi = lo;  // not expected: the guard slot would have seen the sign change
     int side = 0;
     while (hi - lo > tolerance && g_lo > 0) {
