@@ -138,17 +138,18 @@ double fill_guards(const Workspace& ws, const HybridState& h, double t, const Ro
 
 }  // namespace
 
-void evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
-                     double* g, const Eigen::VectorXd* step_forces, double* rates) {
+double evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eigen::VectorXd& q,
+                       const Eigen::VectorXd& v, double* g, const Eigen::VectorXd* step_forces, double* rates) {
   const Rotations R(q);
-  if (!needs_forces(ws.mode)) {
-    fill_guards(ws, h, t, R, q, v, nullptr, g, rates);
-    return;
-  }
+  if (!needs_forces(ws.mode)) return fill_guards(ws, h, t, R, q, v, nullptr, g, rates);
   // Forces far from zero decide the guards' signs as well as the exact ones would.
-  if (step_forces && fill_guards(ws, h, t, R, q, v, step_forces->data(), g, rates) > kStepForceMargin) return;
+  if (step_forces) {
+    const double closest = fill_guards(ws, h, t, R, q, v, step_forces->data(), g, rates);
+    if (closest > kStepForceMargin) return closest;
+  }
   const bool solved = solve_constraint_forces(ws, R, q, v);
-  fill_guards(ws, h, t, R, q, v, solved ? ws.lambda.data() : nullptr, g, rates);
+  const double closest = fill_guards(ws, h, t, R, q, v, solved ? ws.lambda.data() : nullptr, g, rates);
+  return solved ? closest : 0.0;
 }
 
 namespace {
@@ -186,6 +187,7 @@ void list_root_slots(const Workspace& ws, const HybridState& h, RootSlots& slots
   slots.begin.clear();
   slots.members.clear();
   slots.approach.clear();
+  slots.forces.clear();
   // One slot for the guards g of [first, end) that `take` accepts, if any does.
   auto group = [&](int first, int end, auto&& take) {
     const int begin = static_cast<int>(slots.members.size());
@@ -212,6 +214,7 @@ void list_root_slots(const Workspace& ws, const HybridState& h, RootSlots& slots
     const std::size_t before = slots.begin.size();
     single(gt.epj);
     if (mode.epj == EpjState::open) watch_distances(before);  // phi - phi0
+    if (mode.epj == EpjState::at_stop) slots.forces.push_back(gt.epj);
   }
   std::size_t before = slots.begin.size();
   group(gt.contact0, gt.stop0, [&](int g) { return !contact_on_ground(g); });  // heights
@@ -227,6 +230,11 @@ void list_root_slots(const Workspace& ws, const HybridState& h, RootSlots& slots
   if (mode.foot_pinned) group(gt.slip_forward, gt.slip_backward + 1, [](int) { return true; });
   if (h.airborne) single(gt.apex);
   slots.begin.push_back(static_cast<int>(slots.members.size()));
+  for (int g = gt.contact0; g < gt.stop0; ++g)
+    if (contact_on_ground(g)) slots.forces.push_back(g);
+  for (int g = gt.stop0; g < gt.foot; ++g)
+    if (stop_is(StopState::at_stop)(g)) slots.forces.push_back(g);
+  if (mode.foot_pinned) slots.forces.insert(slots.forces.end(), {gt.foot, gt.slip_forward, gt.slip_backward});
 }
 
 int lowest_member(const RootSlots& slots, int s, const double* guards) {

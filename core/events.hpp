@@ -75,8 +75,11 @@ struct HybridState {
 // zero, where the sign and the root search need the exact value, is solved for. This saves
 // one constraint solve per step while something touches the ground.
 // rates (if given) gets the time derivative of every distance guard of the mode.
-void evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
-                     double* out, const Eigen::VectorXd* step_forces = nullptr, double* rates = nullptr);
+// Returns the smallest magnitude of a guard computed from forces (HUGE_VAL if the mode has
+// none, 0 if the forces could not be solved).
+double evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eigen::VectorXd& q,
+                       const Eigen::VectorXd& v, double* out, const Eigen::VectorXd* step_forces = nullptr,
+                       double* rates = nullptr);
 
 // The root functions CVODE watches in one phase. Each is the lowest of a set of guards of
 // one kind: the heights of the contacts off the ground, the normal forces of those on it,
@@ -100,6 +103,7 @@ struct RootSlots {
   std::vector<int> begin;     // guard slot s holds members[begin[s]] .. members[begin[s + 1] - 1]
   std::vector<int> members;   // guard indices (GuardTable)
   std::vector<int> approach;  // closest-approach slot guard_slots() + i watches guard slot approach[i]
+  std::vector<int> forces;    // the guards computed from constraint forces (normal forces, moments, slips)
   int guard_slots() const { return static_cast<int>(begin.size()) - 1; }
   int count() const { return guard_slots() + static_cast<int>(approach.size()); }
   bool grouped(int s) const { return begin[s + 1] - begin[s] > 1; }

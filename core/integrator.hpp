@@ -40,9 +40,19 @@ struct Integrator {
   std::vector<double> guards;  // every guard's value (GuardTable) root_fn computed last, at guards_time
   std::vector<double> rates;   // the rates of the distance guards among them
   double guards_time = 0;
+  // The two ends of the step CVODE's root search is working in: their times, whether every
+  // guard computed from forces was farther than kStepForceMargin from zero there, and the
+  // guard values (see root_fn).
+  struct StepEnd {
+    double t = 0;
+    bool forces_clear = false;
+  };
+  StepEnd step_start, step_end;
+  std::vector<double> step_start_guards, step_end_guards;
   int n = 0;
   bool bdf = false;
   double proj_tol = 1e-12;
+  double rtol = 0;  // with the run's tolerance scale; the absolute tolerances are in atol
   struct Workspace* ws = nullptr;
   HybridState* hybrid = nullptr;  // of the run in progress, for the guards
   bool exact_force_guards = false;  // of the run in progress (SimulationOptions)

@@ -63,13 +63,39 @@ int rhs(realtype t, N_Vector y, N_Vector ydot, void* user) {
   return 0;
 }
 
+// Whether every guard computed from forces is clear of zero, with the same sign, at both ends
+// of the step that holds t, the step whose last right-hand side gave ws.step_lambda.
+bool forces_clear_over_step(const Integrator& I, const Workspace& ws, double t) {
+  if (!(I.step_start.t < t && t < I.step_end.t && I.step_end.t == ws.step_lambda_time)) return false;
+  if (!I.step_start.forces_clear || !I.step_end.forces_clear) return false;
+  for (int g : I.slots.forces)
+    if ((I.step_start_guards[g] > 0) != (I.step_end_guards[g] > 0)) return false;
+  return true;
+}
+
 int root_fn(realtype t, N_Vector y, realtype* g, void* user) {
   Integrator& I = *static_cast<Integrator*>(user);
   Workspace& ws = *I.ws;
   load_state(ws, N_VGetArrayPointer(y));
-  // CVODE evaluates the guards at a step's end right after that step's last right-hand side.
-  const bool reuse = t == ws.step_lambda_time && !I.exact_force_guards;
-  evaluate_guards(ws, *I.hybrid, t, ws.q, ws.v, I.guards.data(), reuse ? &ws.step_lambda : nullptr, I.rates.data());
+  // CVODE evaluates the guards at a step's end right after that step's last right-hand side,
+  // and at the start of a phase (then exactly: no right-hand side has been evaluated).
+  const bool step_end = t == ws.step_lambda_time || std::isnan(I.step_end.t);
+  // Inside a step, CVODE's root search (Illinois) locates a guard that changed sign over the
+  // step and reads only the signs of the others. A force guard clear of zero with the same
+  // sign at both ends keeps its step-end value there (as step_forces: the same forces give
+  // the same value), and the search takes the path it would take with the exact forces
+  // without solving for them at every trial time. A force that crosses zero and comes back
+  // within one step is unseen either way: CVODE would meet it only if a trial time fell there.
+  const bool reuse =
+      !I.exact_force_guards && (t == ws.step_lambda_time || (!step_end && forces_clear_over_step(I, ws, t)));
+  const double closest = evaluate_guards(ws, *I.hybrid, t, ws.q, ws.v, I.guards.data(),
+                                         reuse ? &ws.step_lambda : nullptr, I.rates.data());
+  if (step_end && t != I.step_end.t) {
+    I.step_start = I.step_end;
+    std::swap(I.step_start_guards, I.step_end_guards);
+    I.step_end = {t, closest > kStepForceMargin};
+    std::copy(I.guards.begin(), I.guards.end(), I.step_end_guards.begin());
+  }
   gather_root_slots(I.slots, I.guards.data(), I.rates.data(), g);
   I.guards_time = t;  // for the arming at the step's end
   return 0;
@@ -96,6 +122,14 @@ int project_fn(realtype, N_Vector ycur, N_Vector corr, realtype, N_Vector err, v
   return 0;
 }
 
+// CVODE's weights for rtol and the vector atol (what CVodeSVtolerances would make), in one
+// pass; configure() has checked that they are positive.
+int error_weights_fn(N_Vector y, N_Vector w, void* user) {
+  const Integrator& I = *static_cast<const Integrator*>(user);
+  error_weights(I.rtol, I.atol, y, w);
+  return 0;
+}
+
 // CVODE reports failures through this instead of printing to stderr: a failed step is a
 // result with status solver_failure, and the message goes into it.
 void keep_error(int, const char* module, const char* function, char* msg, void* user) {
@@ -106,6 +140,7 @@ void keep_error(int, const char* module, const char* function, char* msg, void* 
 // What it computed before (the last right-hand side's forces, the guard values) is stale.
 void restart(Integrator& I, Workspace& ws, double t) {
   ws.step_lambda_time = I.guards_time = std::numeric_limits<double>::quiet_NaN();
+  I.step_start.t = I.step_end.t = std::numeric_limits<double>::quiet_NaN();
   check(CVodeReInit(I.mem, t, I.y), "CVodeReInit");
 }
 
@@ -154,6 +189,9 @@ void create_integrator(Workspace& ws, const Model& m) {
   I.slots.begin.reserve(gt.count + 1);
   I.slots.members.reserve(gt.count);
   I.slots.approach.reserve(gt.count);
+  I.slots.forces.reserve(gt.count);
+  I.step_start_guards.assign(gt.count, 0.0);
+  I.step_end_guards.assign(gt.count, 0.0);
   check(CVodeSetNoInactiveRootWarn(I.mem), "CVodeSetNoInactiveRootWarn");
   ws.integrator = std::move(integ);
 }
@@ -177,7 +215,10 @@ void configure(Integrator& I, const Model& m, double scale) {
   }
   a[2 * n] = 1e-9 * scale;
   I.proj_tol = s.projection_tol;
-  check(CVodeSVtolerances(I.mem, s.rtol * scale, I.atol), "CVodeSVtolerances");
+  I.rtol = s.rtol * scale;
+  if (!(I.rtol >= 0 && N_VMin(I.atol) > 0))
+    throw std::logic_error("configure: rtol must be >= 0 and atol > 0 (the model and the tolerance scale are validated)");
+  check(CVodeWFtolerances(I.mem, error_weights_fn), "CVodeWFtolerances");
   check(CVodeSetMaxNumSteps(I.mem, s.max_steps), "CVodeSetMaxNumSteps");
   check(CVodeSetMaxStep(I.mem, s.max_step), "CVodeSetMaxStep");
   check(CVodeSetStopTime(I.mem, s.t_max), "CVodeSetStopTime");

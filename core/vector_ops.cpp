@@ -156,6 +156,13 @@ int scale_vector_array(int nvec, realtype* c, N_Vector* X, N_Vector* Z) {
 
 }  // namespace
 
+JUMPSIM_VECTOR_CLONES void error_weights(double rtol, N_Vector atol, N_Vector y, N_Vector w) {
+  const double *ad = data(atol), *yd = data(y);
+  double* wd = data(w);
+#pragma GCC ivdep
+  for (long i = 0, n = length(y); i < n; ++i) wd[i] = 1.0 / (rtol * std::abs(yd[i]) + ad[i]);
+}
+
 void use_fast_vector_ops(N_Vector v) {
   N_Vector_Ops ops = v->ops;
   ops->nvlinearsum = linear_sum;

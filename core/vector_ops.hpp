@@ -13,4 +13,10 @@ namespace jumpsim {
 // generic fallbacks, reductions sum in the same order.
 void use_fast_vector_ops(N_Vector v);
 
+// CVODE's error weights w_i = 1 / (rtol |y_i| + atol_i) in one pass. CVODE's own
+// (cvEwtSetSV) takes three vector operations (|y|, rtol |y| + 1 atol, the inverse) for the
+// same arithmetic, so the weights are the same bit for bit. Like CVODE with an atol that has
+// no zero entry, it checks nothing: with rtol >= 0 and atol > 0 every weight is positive.
+void error_weights(double rtol, N_Vector atol, N_Vector y, N_Vector w);
+
 }  // namespace jumpsim

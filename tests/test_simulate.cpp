@@ -973,7 +973,9 @@ TEST_P(Prototype, OmegaFinalConvergesWithTheTolerances) {
 }
 
 // The guards at a step's end reuse the step's own constraint forces while they are clear of
-// zero (evaluate_guards); solving for them at every step's end instead finds the same events.
+// zero (evaluate_guards), and so do the trial times of CVODE's root search inside a step whose
+// force guards are clear of zero with the same signs at both ends (root_fn); solving for the
+// forces at every step's end and every trial time instead finds the same events.
 TEST_P(Prototype, ReusingTheStepsForcesFindsTheEventsOfTheExactGuards) {
   SimulationOptions exact;
   exact.exact_force_guards = true;

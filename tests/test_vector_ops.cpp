@@ -3,11 +3,14 @@
 // and through ours, and the results are compared bit for bit.
 #include "core/vector_ops.hpp"
 
+#include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
+#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 #include <random>
 #include <vector>
@@ -123,6 +126,69 @@ TEST(VectorOps, FusedAndArrayOperationsAreBitIdentical) {
   N_VScaleVectorArray(3, c.data(), T.data(), T.data() + 5);
   N_VScaleVectorArray(3, c.data(), O.data(), O.data() + 5);
   for (int i = 5; i < 8; ++i) expect_same(T[i], O[i], "scale vector array");
+}
+
+// error_weights against CVODE's own weights for the same rtol and atol vector: two CVODE
+// integrations of y' = -k y, one with CVodeSVtolerances, one with error_weights as its
+// CVodeWFtolerances function, must give the same weights and the same solution bit for bit
+// after every step.
+struct WeightedRun {
+  static constexpr double kRtol = 1e-9;
+  SUNContext ctx = nullptr;
+  N_Vector y = nullptr, atol = nullptr, weights = nullptr;
+  SUNNonlinearSolver nls = nullptr;
+  void* mem = nullptr;
+
+  static int decay(double, N_Vector y, N_Vector ydot, void*) {
+    for (long i = 0; i < kLength; ++i) NV_Ith_S(ydot, i) = -(1.0 + 0.1 * static_cast<double>(i)) * NV_Ith_S(y, i);
+    return 0;
+  }
+  static int ours(N_Vector y, N_Vector w, void* user) {
+    error_weights(kRtol, static_cast<WeightedRun*>(user)->atol, y, w);
+    return 0;
+  }
+
+  explicit WeightedRun(bool use_ours) {
+    if (SUNContext_Create(nullptr, &ctx) != 0) throw std::runtime_error("SUNContext_Create failed");
+    y = N_VNew_Serial(kLength, ctx);
+    atol = N_VNew_Serial(kLength, ctx);
+    weights = N_VNew_Serial(kLength, ctx);
+    use_fast_vector_ops(y);
+    for (long i = 0; i < kLength; ++i) {
+      NV_Ith_S(y, i) = std::pow(-1.7, static_cast<double>(i % 5)) * (i % 3 == 0 ? 1e-7 : 1.0);
+      NV_Ith_S(atol, i) = i % 2 == 0 ? 3e-11 : 1e-8;
+    }
+    mem = CVodeCreate(CV_ADAMS, ctx);
+    EXPECT_EQ(CVodeInit(mem, decay, 0.0, y), CV_SUCCESS);
+    EXPECT_EQ(CVodeSetUserData(mem, this), CV_SUCCESS);
+    nls = SUNNonlinSol_FixedPoint(y, 0, ctx);
+    EXPECT_EQ(CVodeSetNonlinearSolver(mem, nls), CV_SUCCESS);
+    if (use_ours) EXPECT_EQ(CVodeWFtolerances(mem, ours), CV_SUCCESS);
+    else EXPECT_EQ(CVodeSVtolerances(mem, kRtol, atol), CV_SUCCESS);
+  }
+  ~WeightedRun() {
+    CVodeFree(&mem);
+    SUNNonlinSolFree(nls);
+    N_VDestroy(y);
+    N_VDestroy(atol);
+    N_VDestroy(weights);
+    SUNContext_Free(&ctx);
+  }
+  void step() {
+    double t = 0;
+    ASSERT_GE(CVode(mem, 1.0, y, &t, CV_ONE_STEP), 0);
+    ASSERT_EQ(CVodeGetErrWeights(mem, weights), CV_SUCCESS);
+  }
+};
+
+TEST(VectorOps, ErrorWeightsAreCvodesOwn) {
+  WeightedRun theirs(false), ours(true);
+  for (int step = 0; step < 20; ++step) {
+    theirs.step();
+    ours.step();
+    expect_same(theirs.weights, ours.weights, "error weights");
+    expect_same(theirs.y, ours.y, "solution");
+  }
 }
 
 }  // namespace
