@@ -98,7 +98,12 @@ double evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eige
 // the guard slots: minus the rate of its lowest distance, which falls through zero where
 // that distance is at a minimum. At such a root the distance is either still positive (a
 // near miss: nothing happens) or not, and then the crossing lies between the step's start
-// and the minimum, where the simulator locates it on CVODE's interpolant.
+// and the minimum, where the simulator locates it on CVODE's interpolant. While the lowest
+// distance is disarmed (just released by a reset, not yet kArmDistance clear) its slot is
+// off, at kApproachOff < 0: the released distance's rate is zero to rounding at the reset, and
+// its sign would make a spurious minimum there (a dip of a disarmed distance is the
+// disarmed guard's, d + kPenetration). Negative, the value an armed distance that moves away
+// has, so that arming it changes no sign.
 struct RootSlots {
   std::vector<int> begin;     // guard slot s holds members[begin[s]] .. members[begin[s + 1] - 1]
   std::vector<int> members;   // guard indices (GuardTable)
@@ -116,8 +121,11 @@ void list_root_slots(const Workspace& ws, const HybridState& h, RootSlots& slots
 int lowest_member(const RootSlots& slots, int s, const double* guards);
 
 // out[s] = the lowest of guard slot s's guard values, and minus the rate of that lowest
-// guard for a closest-approach slot (guards and rates: indexed by GuardTable).
-void gather_root_slots(const RootSlots& slots, const double* guards, const double* rates, double* out);
+// guard for a closest-approach slot, kApproachOff if that guard is disarmed (guards, rates and
+// armed: indexed by GuardTable).
+constexpr double kApproachOff = -1.0;
+void gather_root_slots(const RootSlots& slots, const double* guards, const double* rates, const std::uint8_t* armed,
+                       double* out);
 
 // The guards behind the guard slots CVODE reports (roots: per slot, non-zero where it
 // fired), fired[g] = 1, the others 0: a slot of one guard fires it; a grouped slot fires each

@@ -96,7 +96,7 @@ int root_fn(realtype t, N_Vector y, realtype* g, void* user) {
     I.step_end = {t, closest > kStepForceMargin};
     std::copy(I.guards.begin(), I.guards.end(), I.step_end_guards.begin());
   }
-  gather_root_slots(I.slots, I.guards.data(), I.rates.data(), g);
+  gather_root_slots(I.slots, I.guards.data(), I.rates.data(), I.hybrid->armed.data(), g);
   I.guards_time = t;  // for the arming at the step's end
   return 0;
 }

@@ -62,7 +62,7 @@ TEST(DynamicsAllocation, RightHandSideGuardsAndProjectionAllocateNothing) {
   for (int i = 0; i < 10; ++i) {
     solve_dynamics(ws, q, v);
     evaluate_guards(ws, h, 0.0, q, v, g.data(), nullptr, rates.data());
-    gather_root_slots(slots, g.data(), rates.data(), root_values.data());
+    gather_root_slots(slots, g.data(), rates.data(), h.armed.data(), root_values.data());
     project_state(ws, qp, vp, 1e-12);
   }
   counting = false;

@@ -160,8 +160,9 @@ TEST(Events, GuardsOfOneKindShareOneRootFunction) {
   Eigen::VectorXd v(3);
   const Vec2 arm = q.head<2>() - world_point(q, 0, box.m.foot.point.local);
   v << omega * perp(arm).x(), omega * perp(arm).y(), omega;
+  box.h.armed[box.contact(0)] = 1;  // the corner below the ground is watched once armed
   const double* g = box.guards(q, v);
-  gather_root_slots(slots, g, box.rates.data(), out.data());
+  gather_root_slots(slots, g, box.rates.data(), box.h.armed.data(), out.data());
   EXPECT_EQ(out[0], std::min({g[box.contact(0)], g[box.contact(1)], g[box.contact(2)], g[box.contact(3)]}));
   EXPECT_EQ(out[0], g[box.contact(0)]);  // the corner that went down
   EXPECT_EQ(out[1], g[box.gt.foot]);
@@ -193,6 +194,38 @@ TEST(Events, GuardsOfOneKindShareOneRootFunction) {
   EXPECT_EQ(slots.approach, (std::vector<int>{0, 1}));  // the corners and the foot
 }
 
+// A distance a reset has just released (disarmed: not yet kArmDistance clear) has no closest
+// approach: its rate is zero to rounding there, and minus that rate, of either sign, would make
+// a spurious minimum at the reset. Its slot is kApproachOff (negative, as for a distance that
+// moves away) until the distance is armed, and minus its rate from then on.
+TEST(Events, ADisarmedLowestDistanceHasNoClosestApproach) {
+  Box box;
+  const Eigen::VectorXd q = box.m.initial_q;  // the bottom corners at zero height: disarmed
+  rearm_guards(box.ws, box.h, q);
+  RootSlots slots;
+  list_root_slots(box.ws, box.h, slots);
+  ASSERT_EQ(slots.approach, std::vector<int>{0});  // the heights
+  std::vector<double> out(slots.count());
+  const int approach = slots.guard_slots();
+  for (double omega : {-1e-17, 0.0, 1e-17, -2.0}) {  // rounding either way, then rising fast
+    Eigen::VectorXd v(3);
+    const Vec2 arm = q.head<2>() - world_point(q, 0, box.m.foot.point.local);
+    v << omega * perp(arm).x(), omega * perp(arm).y(), omega;
+    const double* g = box.guards(q, v);
+    const int lowest = lowest_member(slots, 0, g);
+    ASSERT_FALSE(box.h.armed[lowest]);
+    gather_root_slots(slots, g, box.rates.data(), box.h.armed.data(), out.data());
+    EXPECT_EQ(out[approach], kApproachOff) << "omega " << omega;
+    box.h.armed[lowest] = 1;  // armed (its guard is then the height itself)
+    g = box.guards(q, v);
+    const int lowest_armed = lowest_member(slots, 0, g);
+    gather_root_slots(slots, g, box.rates.data(), box.h.armed.data(), out.data());
+    if (box.h.armed[lowest_armed]) EXPECT_EQ(out[approach], -box.rates[lowest_armed]) << "omega " << omega;
+    else EXPECT_EQ(out[approach], kApproachOff);
+    rearm_guards(box.ws, box.h, q);
+  }
+}
+
 // The prototype at its start (the nose on the ground, the EPJ shut, the foot pinned): six root
 // functions for its 19 guards, none of which can be zero there, and the closest approaches
 // of its two slots of distances.
@@ -216,7 +249,7 @@ TEST(Events, ThePrototypesStanceHasSixRootFunctions) {
   EXPECT_EQ(m.stops[slots.members[slots.begin[3]] - gt.stop0].name, "leg_extension");
   std::vector<double> g(gt.count), rates(gt.count), out(slots.count());
   evaluate_guards(ws, h, 0.0, m.initial_q, Eigen::VectorXd::Zero(ws.n), g.data(), nullptr, rates.data());
-  gather_root_slots(slots, g.data(), rates.data(), out.data());
+  gather_root_slots(slots, g.data(), rates.data(), h.armed.data(), out.data());
   for (int s = 0; s < slots.guard_slots(); ++s) EXPECT_NE(out[s], 0.0) << "slot " << s;
 }
 
