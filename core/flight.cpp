@@ -106,14 +106,42 @@ Touchdown find_touchdown(const Model& m, const Ballistic& b, double t_end) {
   for (std::size_t k = 0; k < m.contacts.size(); ++k) add(static_cast<int>(k), m.contacts[k]);
   add(-1, m.foot.point);
 
-  auto height = [&](const FlightPoint& p, double t) { return b.com_at(t).y() + rotate(b.omega * (t - b.t0), p.r0).y(); };
-  auto rate = [&](const FlightPoint& p, double t) {
-    return b.vcom0.y() - b.gravity * (t - b.t0) + b.omega * perp(rotate(b.omega * (t - b.t0), p.r0)).y();
+  // The rigid motion at t, shared by every point: its CoM's height and vertical velocity and
+  // the turn since t0. A point's height is com_y + [R r0]_y; d/dt [R r0]_y = omega [R r0]_x and
+  // d/dt [R r0]_x = -omega [R r0]_y give its rate and acceleration.
+  struct Pose {
+    double com_y, vy;
+    SinCos turn;
   };
-  auto bisect = [](auto&& f, double lo, double hi) {  // f(lo) > 0 >= f(hi)
-    for (int i = 0; i < 200 && hi - lo > 1e-15 * std::max(1.0, std::abs(hi)); ++i) {
-      const double mid = 0.5 * (lo + hi);
-      (f(mid) > 0 ? lo : hi) = mid;
+  auto pose_at = [&](double t) {
+    const double s = t - b.t0;
+    return Pose{b.com_at(t).y(), b.vcom0.y() - b.gravity * s, sin_cos(b.omega * s)};
+  };
+  auto height = [](const FlightPoint& p, const Pose& x) { return x.com_y + (x.turn.s * p.r0.x() + x.turn.c * p.r0.y()); };
+  auto rate = [&](const FlightPoint& p, const Pose& x) {
+    return x.vy + b.omega * (x.turn.c * p.r0.x() - x.turn.s * p.r0.y());
+  };
+  auto acceleration = [&](const FlightPoint& p, const Pose& x) {
+    return -b.gravity - b.omega * b.omega * (x.turn.s * p.r0.x() + x.turn.c * p.r0.y());
+  };
+  // The first time at which f <= 0 in (lo, hi], given f(lo) > 0 >= f(hi) and df = f', to
+  // 1e-15 relative: Newton steps kept inside the bracket (a bisection when one would leave it),
+  // and once a step falls below the tolerance the other side of the root is probed, so that the
+  // bracket closes around it. Returns the bracket's upper end, where f <= 0.
+  auto first_crossing = [](auto&& f, auto&& df, double lo, double hi) {
+    const double tol = 1e-15 * std::max(1.0, std::abs(hi));
+    double t = 0.5 * (lo + hi);
+    for (int i = 0; i < 200 && hi - lo > tol; ++i) {
+      const double ft = f(t);
+      (ft > 0 ? lo : hi) = t;
+      double next = t - ft / df(t);
+      if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+      if (std::abs(next - t) <= 0.5 * tol) {  // converged: probe just across the root
+        const double across = ft > 0 ? std::min(next + tol, hi) : std::max(next - tol, lo);
+        (f(across) > 0 ? lo : hi) = across;
+        next = 0.5 * (lo + hi);
+      }
+      t = next;
     }
     return hi;
   };
@@ -132,14 +160,18 @@ Touchdown find_touchdown(const Model& m, const Ballistic& b, double t_end) {
     }
     double c = std::min(a + dt, t_end);
     if (a < clear.from) c = std::min(c, clear.from);
+    const Pose pa = pose_at(a), pc = pose_at(c);
     for (const FlightPoint& p : pts) {
-      const double ya = height(p, a), yc = height(p, c);
+      const double ya = height(p, pa), yc = height(p, pc);
       double hit = -1;
+      auto h = [&](double t) { return height(p, pose_at(t)); };
+      auto dh = [&](double t) { return rate(p, pose_at(t)); };
       if (ya > 0 && yc <= 0) {
-        hit = bisect([&](double t) { return height(p, t); }, a, c);
-      } else if (ya > 0 && yc > 0 && rate(p, a) < 0 && rate(p, c) > 0) {  // a dip inside the interval
-        const double tmin = bisect([&](double t) { return -rate(p, t); }, a, c);
-        if (height(p, tmin) <= 0) hit = bisect([&](double t) { return height(p, t); }, a, tmin);
+        hit = first_crossing(h, dh, a, c);
+      } else if (ya > 0 && yc > 0 && rate(p, pa) < 0 && rate(p, pc) > 0) {  // a dip inside the interval
+        const double tmin = first_crossing([&](double t) { return -rate(p, pose_at(t)); },
+                                           [&](double t) { return -acceleration(p, pose_at(t)); }, a, c);
+        if (height(p, pose_at(tmin)) <= 0) hit = first_crossing(h, dh, a, tmin);
       }
       if (hit >= 0 && (!td.found || hit < td.t)) td = {true, hit, p.contact};
     }

@@ -13,8 +13,8 @@ long length(N_Vector v) { return static_cast<long>(NV_LENGTH_S(v)); }
 
 // The element-wise loops are compiled twice, for AVX2 and for the baseline x86-64 (SSE2),
 // and the loader picks one for the CPU. AVX2 without FMA: the same operations on each
-// element, so the same results bit for bit (no reductions are vectorised: their summation
-// order stays the sequential one). `GCC ivdep`: CVODE passes the same vector as input and
+// element, so the same results bit for bit (a reduction is vectorised only where its
+// summation order is written out, as in weighted_square_sum). `GCC ivdep`: CVODE passes the same vector as input and
 // output (the predictor's z = x + y with z = x) but never partly overlapping ones, so the
 // loops carry no dependence; without it GCC falls back to its scalar loop whenever z
 // is the same vector as an input (its run-time overlap check cannot tell the two apart).
@@ -90,10 +90,24 @@ JUMPSIM_VECTOR_CLONES void divide(N_Vector x, N_Vector y, N_Vector z) {
   for (long i = 0, n = length(x); i < n; ++i) zd[i] = xd[i] / yd[i];
 }
 
-realtype weighted_square_sum(N_Vector x, N_Vector w) {
+// Four interleaved partial sums (entries i, i + 4, ...; then (s0 + s1) + (s2 + s3) and the
+// tail in order): one sequential chain of 25 additions is latency-bound, four chains of six
+// overlap. Not SUNDIALS' summation order, so the norm differs from its own by rounding (a few
+// ulp); the same on every CPU (the clones do the same operations in the same order).
+JUMPSIM_VECTOR_CLONES realtype weighted_square_sum(N_Vector x, N_Vector w) {
   const double *xd = data(x), *wd = data(w);
-  double sum = 0;
-  for (long i = 0, n = length(x); i < n; ++i) {
+  const long n = length(x);
+  double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+  long i = 0;
+  for (; i + 4 <= n; i += 4) {
+    const double p0 = xd[i] * wd[i], p1 = xd[i + 1] * wd[i + 1], p2 = xd[i + 2] * wd[i + 2], p3 = xd[i + 3] * wd[i + 3];
+    s0 += p0 * p0;
+    s1 += p1 * p1;
+    s2 += p2 * p2;
+    s3 += p3 * p3;
+  }
+  double sum = (s0 + s1) + (s2 + s3);
+  for (; i < n; ++i) {
     const double p = xd[i] * wd[i];
     sum += p * p;
   }

@@ -10,7 +10,9 @@ namespace jumpsim {
 // Replaces the element-wise operations of serial vector v (and of every vector CVODE
 // clones from it afterwards) by implementations giving bit-identical results: each entry
 // is computed by the same floating-point expression as in SUNDIALS' serial vector and its
-// generic fallbacks, reductions sum in the same order.
+// generic fallbacks, and the reductions sum in the same order, but for the weighted sum of
+// squares behind the WRMS norm, which sums in four interleaved partial sums (latency: it is
+// CVODE's error norm, several per step), the same to rounding.
 void use_fast_vector_ops(N_Vector v);
 
 // CVODE's error weights w_i = 1 / (rtol |y_i| + atol_i) in one pass. CVODE's own

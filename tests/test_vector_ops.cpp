@@ -1,6 +1,7 @@
 // core/vector_ops replaces CVODE's serial vector operations and promises bit-identical
-// results: every operation is run here on the same data through SUNDIALS' own serial vector
-// and through ours, and the results are compared bit for bit.
+// results but for the weighted norms' summation order: every operation is run here on the
+// same data through SUNDIALS' own serial vector and through ours, and the results are
+// compared bit for bit.
 #include "core/vector_ops.hpp"
 
 #include <cvode/cvode.h>
@@ -12,6 +13,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -99,11 +101,37 @@ TEST(VectorOps, ReductionsAreBitIdentical) {
   auto& T = v.theirs;
   auto& O = v.ours;
   N_VAbs(T[1], T[1]), N_VAbs(O[1], O[1]);  // weights
-  EXPECT_TRUE(same_bits(N_VWrmsNorm(T[0], T[1]), N_VWrmsNorm(O[0], O[1])));
-  EXPECT_TRUE(same_bits(N_VWSqrSumLocal(T[0], T[1]), N_VWSqrSumLocal(O[0], O[1])));
   EXPECT_TRUE(same_bits(N_VMaxNorm(T[0]), N_VMaxNorm(O[0])));
   EXPECT_TRUE(same_bits(N_VMin(T[0]), N_VMin(O[0])));
   EXPECT_TRUE(same_bits(N_VMinLocal(T[0]), N_VMinLocal(O[0])));
+}
+
+// The weighted sum of squares (and with it the WRMS norm, CVODE's error norm) is summed in
+// four interleaved partial sums, not SUNDIALS' sequential order: the same sum to rounding, a
+// few ulp for 25 positive terms; and exactly the sum in that order, which the test spells out.
+TEST(VectorOps, WeightedNormsSumInFourPartialSums) {
+  Vectors v(2);
+  auto& T = v.theirs;
+  auto& O = v.ours;
+  N_VAbs(T[1], T[1]), N_VAbs(O[1], O[1]);  // weights
+  const double theirs = N_VWSqrSumLocal(T[0], T[1]), ours = N_VWSqrSumLocal(O[0], O[1]);
+  EXPECT_NEAR(ours, theirs, 8 * std::numeric_limits<double>::epsilon() * theirs);
+  EXPECT_NEAR(N_VWrmsNorm(O[0], O[1]), N_VWrmsNorm(T[0], T[1]),
+              8 * std::numeric_limits<double>::epsilon() * N_VWrmsNorm(T[0], T[1]));
+  double partial[4] = {0, 0, 0, 0};
+  long i = 0;
+  for (; i + 4 <= kLength; i += 4)
+    for (int k = 0; k < 4; ++k) {
+      const double p = NV_Ith_S(O[0], i + k) * NV_Ith_S(O[1], i + k);
+      partial[k] += p * p;
+    }
+  double expected = (partial[0] + partial[1]) + (partial[2] + partial[3]);
+  for (; i < kLength; ++i) {
+    const double p = NV_Ith_S(O[0], i) * NV_Ith_S(O[1], i);
+    expected += p * p;
+  }
+  EXPECT_TRUE(same_bits(ours, expected)) << ours << " vs " << expected;
+  EXPECT_TRUE(same_bits(N_VWrmsNorm(O[0], O[1]), std::sqrt(expected / static_cast<double>(kLength))));
 }
 
 TEST(VectorOps, FusedAndArrayOperationsAreBitIdentical) {
