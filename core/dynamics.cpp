@@ -283,29 +283,33 @@ bool solve_dynamics(Workspace& ws, const Eigen::VectorXd& q, const Eigen::Vector
   return solve_dynamics(ws, Rotations(q), q, v);
 }
 
-bool solve_constraint_forces(Workspace& ws, const Rotations& R, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
-  ws.dissipation = applied_forces(*ws.model, R, q, v, ws.f);
-  if (ws.layout.rows == 0) {
-    ws.a = ws.inv_mass.cwiseProduct(ws.f);
-    return true;
-  }
-  if (ws.merged.clusters.merges()) return solve_merged(ws, R, q, v, false);
+namespace {
+
+// The constraint forces (and with accelerations, the accelerations) at (q, v): on the merged
+// system while welds merge bodies, where the applied forces leave out the springs inside a
+// cluster (they cancel on it), else on the whole one.
+bool solve_forces(Workspace& ws, const Rotations& R, const Eigen::VectorXd& q, const Eigen::VectorXd& v, bool accelerations) {
+  const bool merged = ws.layout.rows > 0 && ws.merged.clusters.merges();
+  ws.dissipation = applied_forces(*ws.model, R, q, v, ws.f, merged ? ws.merged.clusters.of_body.data() : nullptr);
+  if (merged) return solve_merged(ws, R, q, v, accelerations);
   ws.a = ws.inv_mass.cwiseProduct(ws.f);
+  if (ws.layout.rows == 0) return true;
   evaluate_constraints(*ws.model, ws.mode, ws.layout, R, q, v, ws.constraints);
   const RowSystem S = whole_system(ws);
   if (!factorize(S)) return false;
   solve_multipliers(S, ws.constraints.gamma.data(), ws.a.data(), ws.lambda.data());
+  if (accelerations) add_response(S, ws.lambda.data(), 1.0, ws.a.data());
   return true;
 }
 
+}  // namespace
+
+bool solve_constraint_forces(Workspace& ws, const Rotations& R, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
+  return solve_forces(ws, R, q, v, false);
+}
+
 bool solve_dynamics(Workspace& ws, const Rotations& R, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
-  if (ws.layout.rows > 0 && ws.merged.clusters.merges()) {
-    ws.dissipation = applied_forces(*ws.model, R, q, v, ws.f);
-    return solve_merged(ws, R, q, v, true);
-  }
-  if (!solve_constraint_forces(ws, R, q, v)) return false;
-  if (ws.layout.rows > 0) add_response(whole_system(ws), ws.lambda.data(), 1.0, ws.a.data());
-  return true;
+  return solve_forces(ws, R, q, v, true);
 }
 
 double project_positions(Workspace& ws, Eigen::VectorXd& q, double tol, int max_iter) {

@@ -53,15 +53,18 @@ double applied_forces(const Model& m, const Eigen::VectorXd& q, const Eigen::Vec
 }
 
 double applied_forces(const Model& m, const Rotations& R, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
-                      Eigen::VectorXd& f) {
+                      Eigen::VectorXd& f, const int* cluster_of_body) {
   f.setZero();
   for (std::size_t b = 0; b < m.bodies.size(); ++b) f[3 * b + 1] = -m.bodies[b].mass * m.gravity;
+  auto internal = [&](int a, int b) { return cluster_of_body && cluster_of_body[a] == cluster_of_body[b]; };
   double dissipation = 0;
   for (const LinearSpring& s : m.springs)
-    dissipation += add_linear_spring(s, R, q, v, f);
-  if (m.has_epj()) dissipation += add_linear_spring(m.epj_spring, R, q, v, f);
+    if (!internal(s.body_a, s.body_b)) dissipation += add_linear_spring(s, R, q, v, f);
+  if (m.has_epj() && !internal(m.epj_spring.body_a, m.epj_spring.body_b))
+    dissipation += add_linear_spring(m.epj_spring, R, q, v, f);
   for (const TorsionSpring& s : m.torsion_springs) {
     const Joint& j = m.joints[s.joint];
+    if (internal(j.parent, j.child)) continue;
     const double qdot = joint_rate(m, v, s.joint);
     const double tau = s.preload + s.stiffness * (s.rest_angle - joint_angle(m, q, s.joint)) - s.damping * qdot;
     f[3 * j.child + 2] += tau;

@@ -11,9 +11,12 @@ namespace jumpsim {
 // Generalised force f (size n: Fx, Fy, torque about the CoM for each body) from gravity and
 // every spring and damper; returns the power they dissipate (W, >= 0).
 double applied_forces(const Model& model, const Eigen::VectorXd& q, const Eigen::VectorXd& v, Eigen::VectorXd& f);
-// The same with the body rotations at q already computed.
+// The same with the body rotations at q already computed. With cluster_of_body (a cluster
+// index per body: bodies welded together share one), the springs between two bodies of one
+// cluster are left out: their forces and moments on the cluster cancel, and a rigid spring
+// dissipates nothing.
 double applied_forces(const Model& model, const Rotations& R, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
-                      Eigen::VectorXd& f);
+                      Eigen::VectorXd& f, const int* cluster_of_body = nullptr);
 
 struct Energy {
   double kinetic = 0, gravity = 0, elastic = 0;

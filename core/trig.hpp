@@ -37,18 +37,18 @@ inline SinCos sin_cos_kernel(double x) {
   const double e = ((t - r) - w2) - k * pio2_3;
   const double z = r * r;
   // fdlibm __kernel_sin and __kernel_cos; sin(r + e) = sin r + e cos r, cos(r + e) = cos r - e sin r.
-  const double hz = 0.5 * z;
-  const double sin_r =
-      r + (e * (1.0 - hz) + r * z *
-              (-1.66666666666666324348e-01 +
-               z * (8.33333333332248946124e-03 +
-                    z * (-1.98412698298579493134e-04 +
-                         z * (2.75573137070700676789e-06 + z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10))))));
-  const double cos_poly =
-      z * (4.16666666666666019037e-02 +
-           z * (-1.38888888888741095749e-03 +
-                z * (2.48015872894767294178e-05 +
-                     z * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11)))));
+  // Their degree-5 polynomials in z by Estrin's scheme, (a0 + a1 z) + z^2 (a2 + a3 z) +
+  // z^4 (a4 + a5 z): three independent pairs instead of Horner's chain of five multiply-adds,
+  // whose latency (four angles in one vector) bounded the evaluation. The terms past a0 are
+  // below 1e-2 of it, so the different rounding stays far inside the polynomials' error.
+  const double hz = 0.5 * z, z2 = z * z, z4 = z2 * z2;
+  const double sin_poly = (-1.66666666666666324348e-01 + z * 8.33333333332248946124e-03) +
+                          z2 * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06) +
+                          z4 * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
+  const double sin_r = r + (e * (1.0 - hz) + r * z * sin_poly);
+  const double cos_poly = z * ((4.16666666666666019037e-02 + z * -1.38888888888741095749e-03) +
+                               z2 * (2.48015872894767294178e-05 + z * -2.75573143513906633035e-07) +
+                               z4 * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
   const double w = 1.0 - hz;
   const double cos_r = w + (((1.0 - w) - hz) + (z * cos_poly - r * e));
   // x = k pi/2 + r: quadrant 1 swaps sine and cosine, 2 negates both, 3 both.

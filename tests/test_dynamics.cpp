@@ -205,7 +205,9 @@ TEST(Dynamics, AccelerationsSatisfyEveryConstraintRow) {
 // clusters of welded bodies (Clusters) with the welds' rows left out. Its accelerations and
 // the multipliers of the rows it keeps are those of the whole system's KKT equations
 //   [M J^T; J 0] [a; -lambda] = [f; -gamma]
-// solved densely; the rows it drops are exactly the welds' and the joints' inside a cluster.
+// solved densely, with every spring's force in f; the rows it drops are exactly the welds' and
+// the joints' inside a cluster, and the springs it leaves out (those inside a cluster: the
+// EPJ spring while the EPJ is shut) change nothing but rounding.
 TEST(Dynamics, MergedWeldsGiveTheWholeSystemsAccelerationsAndForces) {
   const Model m = model_from(test::prototype_document());
   const int body = m.body_index("body"), frame = m.body_index("rear_frame"), femur = m.body_index("femur"),
