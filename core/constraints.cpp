@@ -37,7 +37,8 @@ RowLayout layout_rows(const Model& model, const Mode& mode) {
 }
 
 void rows_by_body(const Model& model, const RowLayout& layout, std::vector<std::vector<int>>& out) {
-  out.assign(model.bodies.size(), {});
+  out.resize(model.bodies.size());  // keeps the rows' storage: a mode changes at every event
+  for (auto& rows : out) rows.clear();
   auto touch = [&](int body, int row) {
     if (out[body].empty() || out[body].back() != row) out[body].push_back(row);
   };

@@ -247,11 +247,7 @@ int lowest_member(const RootSlots& slots, int s, const double* guards) {
 void gather_root_slots(const RootSlots& slots, const double* guards, const double* rates, const std::uint8_t* armed,
                        double* out) {
   const int n = slots.guard_slots();
-  for (int s = 0; s < n; ++s) {
-    double lowest = guards[slots.members[slots.begin[s]]];
-    for (int i = slots.begin[s] + 1; i < slots.begin[s + 1]; ++i) lowest = std::min(lowest, guards[slots.members[i]]);
-    out[s] = lowest;
-  }
+  for (int s = 0; s < n; ++s) out[s] = guards[lowest_member(slots, s, guards)];
   for (std::size_t i = 0; i < slots.approach.size(); ++i) {
     const int lowest = lowest_member(slots, slots.approach[i], guards);
     out[n + i] = armed[lowest] ? -rates[lowest] : kApproachOff;
