@@ -5,7 +5,9 @@
 #include "kinematics.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <stdexcept>
 
 namespace jumpsim {
 
@@ -230,6 +232,7 @@ void list_root_slots(const Workspace& ws, const HybridState& h, RootSlots& slots
   if (mode.foot_pinned) group(gt.slip_forward, gt.slip_backward + 1, [](int) { return true; });
   if (h.airborne) single(gt.apex);
   slots.begin.push_back(static_cast<int>(slots.members.size()));
+  if (slots.guard_slots() > kMaxGuardSlots) throw std::logic_error("list_root_slots: more guard slots than kinds of guard");
   for (int g = gt.contact0; g < gt.stop0; ++g)
     if (contact_on_ground(g)) slots.forces.push_back(g);
   for (int g = gt.stop0; g < gt.foot; ++g)
@@ -247,10 +250,11 @@ int lowest_member(const RootSlots& slots, int s, const double* guards) {
 void gather_root_slots(const RootSlots& slots, const double* guards, const double* rates, const std::uint8_t* armed,
                        double* out) {
   const int n = slots.guard_slots();
-  for (int s = 0; s < n; ++s) out[s] = guards[lowest_member(slots, s, guards)];
+  std::array<int, kMaxGuardSlots> lowest;
+  for (int s = 0; s < n; ++s) out[s] = guards[lowest[s] = lowest_member(slots, s, guards)];
   for (std::size_t i = 0; i < slots.approach.size(); ++i) {
-    const int lowest = lowest_member(slots, slots.approach[i], guards);
-    out[n + i] = armed[lowest] ? -rates[lowest] : kApproachOff;
+    const int g = lowest[slots.approach[i]];
+    out[n + i] = armed[g] ? -rates[g] : kApproachOff;
   }
 }
 

@@ -104,6 +104,10 @@ double evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eige
 // its sign would make a spurious minimum there (a dip of a disarmed distance is the
 // disarmed guard's, d + kPenetration). Negative, the value an armed distance that moves away
 // has, so that arming it changes no sign.
+// At most one guard slot per kind: the EPJ, heights, normal forces, free stops, stop moments,
+// the foot, the slips, the apex.
+constexpr int kMaxGuardSlots = 8;
+
 struct RootSlots {
   std::vector<int> begin;     // guard slot s holds members[begin[s]] .. members[begin[s + 1] - 1]
   std::vector<int> members;   // guard indices (GuardTable)
