@@ -307,11 +307,14 @@ TEST(Load, EpjModuleOriginIsAPointOfTheBodyFrame) {
   const json doc = prototype_document();
   EXPECT_TRUE(rejects(with(doc, "/epj/module_origin", 0.05), "/epj/module_origin", "expected [x, y]"));
   EXPECT_TRUE(rejects(with(doc, "/epj/module_origin", json::array({0.05})), "/epj/module_origin", "expected [x, y]"));
-  const Model m = model_from(with(doc, "/epj/module_origin", json::array({0.04, 0.003})), kFile);
+  // Another origin moves the module (its points are given from it), which the calibrated crouch,
+  // resting on the ground within nanometres, may not survive: the prototype's own, written out.
+  const Vec2 origin(doc["epj"]["module_origin"][0].get<double>(), doc["epj"]["module_origin"][1].get<double>());
+  const Model m = model_from(with(doc, "/epj/module_origin", json::array({origin.x(), origin.y()})), kFile);
   EXPECT_TRUE(m.epj.has_module_origin);
-  EXPECT_EQ(m.epj.module_origin, Vec2(0.04, 0.003));
+  EXPECT_EQ(m.epj.module_origin, origin);
   // O seen from the module's frame, which sits at module_origin while shut.
-  EXPECT_TRUE(m.epj.module_joint_point().isApprox(m.epj.joint_point() - Vec2(0.04, 0.003)));
+  EXPECT_TRUE(m.epj.module_joint_point().isApprox(m.epj.joint_point() - origin));
   // Without the key (the calibrated prototype has one) the module's frame origin is O: the same
   // module with its points re-expressed from that origin.
   const json without = test::without_module_origin(doc);

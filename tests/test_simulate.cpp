@@ -1167,12 +1167,25 @@ TEST(ModuleOrigin, MovingTheJointLeavesTheRigidRobotAlone) {
   const double x0 = doc["epj"]["joint_x"], y0 = doc["epj"]["joint_y"];
   doc["epj"]["enabled"] = false;
   const Result moving_module_base = run(doc);
-  // (1 mm down: the calibrated prototype's crouched body lies flat, its tail a nanometre above
-  // the ground, and some moves, such as 0.5 mm forward, tilt the tail into it.)
-  const Result moving_module = run(at_joint(doc, x0, y0 - 0.001));
   ASSERT_EQ(moving_module_base.status, Status::ok) << moving_module_base.message;
-  // Without module_origin the module, leg and foot move with O: another robot.
-  EXPECT_GT(std::abs(moving_module.omega_final - moving_module_base.omega_final), 1e-3);
+  // Without module_origin the module, leg and foot move with O: another robot. The calibrated
+  // crouch rests on the ground within nanometres (the body lies flat, the tibia's outline
+  // touches), so a move may push a point into the ground and the pose is refused; the first
+  // of these 1 mm moves that assembles is the one compared.
+  int compared = 0;
+  for (const auto& [dx, dy] : std::vector<std::pair<double, double>>{{0, -0.001}, {0, 0.001}, {-0.001, 0}, {0.001, 0}}) {
+    Result moved;
+    try {
+      moved = run(at_joint(doc, x0 + dx, y0 + dy));
+    } catch (const InputError&) {
+      continue;  // this move's pose cannot be assembled
+    }
+    ASSERT_EQ(moved.status, Status::ok) << dx << ", " << dy << ": " << moved.message;
+    EXPECT_GT(std::abs(moved.omega_final - moving_module_base.omega_final), 1e-3) << dx << ", " << dy;
+    ++compared;
+    break;
+  }
+  ASSERT_EQ(compared, 1) << "no 1 mm move of O gives a pose that assembles";
 
   doc["epj"]["module_origin"] = {x0, y0};
   const Result base = run(doc);
