@@ -202,6 +202,10 @@ void list_root_slots(const Workspace& ws, const HybridState& h, RootSlots& slots
   auto watch_distances = [&](std::size_t slots_before) {
     if (slots.begin.size() > slots_before) slots.approach.push_back(static_cast<int>(slots_before));
   };
+  // The guards grouped since members_before are computed from constraint forces.
+  auto of_forces = [&](std::size_t members_before) {
+    slots.forces.insert(slots.forces.end(), slots.members.begin() + members_before, slots.members.end());
+  };
   auto contact_on_ground = [&](int g) { return mode.contact_active[g - gt.contact0] != 0; };
   auto stop_is = [&](StopState state) { return [&, state](int g) { return mode.stops[g - gt.stop0] == state; }; };
   // A free stop on a joint a weld holds (the EPJ's opening stop while it is shut) cannot be
@@ -213,31 +217,34 @@ void list_root_slots(const Workspace& ws, const HybridState& h, RootSlots& slots
     return stop_is(StopState::free)(g) && clusters.of_body[j.parent] != clusters.of_body[j.child];
   };
   if (m.has_epj() && m.epj.enabled && mode.epj != EpjState::relocked) {
-    const std::size_t before = slots.begin.size();
+    const std::size_t before = slots.begin.size(), members = slots.members.size();
     single(gt.epj);
     if (mode.epj == EpjState::open) watch_distances(before);  // phi - phi0
-    if (mode.epj == EpjState::at_stop) slots.forces.push_back(gt.epj);
+    if (mode.epj == EpjState::at_stop) of_forces(members);     // its moment on the stop
   }
   std::size_t before = slots.begin.size();
   group(gt.contact0, gt.stop0, [&](int g) { return !contact_on_ground(g); });  // heights
   watch_distances(before);
+  std::size_t members = slots.members.size();
   group(gt.contact0, gt.stop0, contact_on_ground);                              // normal forces
+  of_forces(members);
   before = slots.begin.size();
   group(gt.stop0, gt.foot, free_and_movable);                                  // distances to the limits
   watch_distances(before);
+  members = slots.members.size();
   group(gt.stop0, gt.foot, stop_is(StopState::at_stop));                        // stop moments
+  of_forces(members);
   before = slots.begin.size();
+  members = slots.members.size();
   single(gt.foot);
   if (!mode.foot_pinned) watch_distances(before);                              // its height
-  if (mode.foot_pinned) group(gt.slip_forward, gt.slip_backward + 1, [](int) { return true; });
+  if (mode.foot_pinned) {                                                       // its normal force, the slips
+    group(gt.slip_forward, gt.slip_backward + 1, [](int) { return true; });
+    of_forces(members);
+  }
   if (h.airborne) single(gt.apex);
   slots.begin.push_back(static_cast<int>(slots.members.size()));
   if (slots.guard_slots() > kMaxGuardSlots) throw std::logic_error("list_root_slots: more guard slots than kinds of guard");
-  for (int g = gt.contact0; g < gt.stop0; ++g)
-    if (contact_on_ground(g)) slots.forces.push_back(g);
-  for (int g = gt.stop0; g < gt.foot; ++g)
-    if (stop_is(StopState::at_stop)(g)) slots.forces.push_back(g);
-  if (mode.foot_pinned) slots.forces.insert(slots.forces.end(), {gt.foot, gt.slip_forward, gt.slip_backward});
 }
 
 int lowest_member(const RootSlots& slots, int s, const double* guards) {

@@ -46,9 +46,9 @@ struct Integrator {
   struct StepEnd {
     double t = 0;
     bool forces_clear = false;
+    std::vector<double> guards;
   };
   StepEnd step_start, step_end;
-  std::vector<double> step_start_guards, step_end_guards;
   int n = 0;
   bool bdf = false;
   double proj_tol = 1e-12;

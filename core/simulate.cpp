@@ -69,7 +69,7 @@ bool forces_clear_over_step(const Integrator& I, const Workspace& ws, double t) 
   if (!(I.step_start.t < t && t < I.step_end.t && I.step_end.t == ws.step_lambda_time)) return false;
   if (!I.step_start.forces_clear || !I.step_end.forces_clear) return false;
   for (int g : I.slots.forces)
-    if ((I.step_start_guards[g] > 0) != (I.step_end_guards[g] > 0)) return false;
+    if ((I.step_start.guards[g] > 0) != (I.step_end.guards[g] > 0)) return false;
   return true;
 }
 
@@ -91,10 +91,10 @@ int root_fn(realtype t, N_Vector y, realtype* g, void* user) {
   const double closest = evaluate_guards(ws, *I.hybrid, t, ws.q, ws.v, I.guards.data(),
                                          reuse ? &ws.step_lambda : nullptr, I.rates.data());
   if (step_end && t != I.step_end.t) {
-    I.step_start = I.step_end;
-    std::swap(I.step_start_guards, I.step_end_guards);
-    I.step_end = {t, closest > kStepForceMargin};
-    std::copy(I.guards.begin(), I.guards.end(), I.step_end_guards.begin());
+    std::swap(I.step_start, I.step_end);  // swaps the guards' storage too: no allocation
+    I.step_end.t = t;
+    I.step_end.forces_clear = closest > kStepForceMargin;
+    std::copy(I.guards.begin(), I.guards.end(), I.step_end.guards.begin());
   }
   gather_root_slots(I.slots, I.guards.data(), I.rates.data(), I.hybrid->armed.data(), g);
   I.guards_time = t;  // for the arming at the step's end
@@ -190,8 +190,8 @@ void create_integrator(Workspace& ws, const Model& m) {
   I.slots.members.reserve(gt.count);
   I.slots.approach.reserve(gt.count);
   I.slots.forces.reserve(gt.count);
-  I.step_start_guards.assign(gt.count, 0.0);
-  I.step_end_guards.assign(gt.count, 0.0);
+  I.step_start.guards.assign(gt.count, 0.0);
+  I.step_end.guards.assign(gt.count, 0.0);
   check(CVodeSetNoInactiveRootWarn(I.mem), "CVodeSetNoInactiveRootWarn");
   ws.integrator = std::move(integ);
 }
