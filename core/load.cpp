@@ -354,9 +354,22 @@ class ModelBuilder {
         }
         pr.finish();
       }
+      // A vertex is [x, y] or the name of one of the body's points, so that an outline follows
+      // the points a study or a calibration moves (a link drawn from "hip" to "knee").
       const json& outline = r.array("outline", false);
-      for (std::size_t k = 0; k < outline.size(); ++k)
-        b.outline.push_back(r.check_vec2(outline[k], [&] { return index_pointer(r.at("outline"), k); }));
+      for (std::size_t k = 0; k < outline.size(); ++k) {
+        const auto vertex = [&] { return index_pointer(r.at("outline"), k); };
+        if (!outline[k].is_string()) {
+          if (!outline[k].is_array()) throw InputError(file_, vertex(), "expected [x, y] (two numbers) or the name of a point of '" + b.name + "'");
+          b.outline.push_back(r.check_vec2(outline[k], vertex));
+          continue;
+        }
+        const std::string name = outline[k].get<std::string>();
+        const auto p = std::find_if(b.points.begin(), b.points.end(), [&](const NamedPoint& np) { return np.name == name; });
+        if (p == b.points.end())
+          throw InputError(file_, vertex(), "body '" + b.name + "' has no point named '" + name + "' (a vertex is [x, y] or a point's name)");
+        b.outline.push_back(p->local);
+      }
       r.finish();
       model_.bodies.push_back(std::move(b));
     }
@@ -550,8 +563,21 @@ class ModelBuilder {
     // sit at zero height through the whole stance.
     const BodyPoint& f = model_.foot.point;
     if (f.body == p.body && (f.local - p.local).norm() < 1e-12) return -1;
-    for (std::size_t c = 0; c < model_.contacts.size(); ++c)
-      if (model_.contacts[c].body == p.body && (model_.contacts[c].local - p.local).norm() < 1e-12) return static_cast<int>(c);
+    const auto same = [](const Vec2& a, const Vec2& b) { return (a - b).norm() < 1e-12; };
+    const auto existing = [&](int body, const Vec2& local) {
+      for (std::size_t c = 0; c < model_.contacts.size(); ++c)
+        if (model_.contacts[c].body == body && same(model_.contacts[c].local, local)) return static_cast<int>(c);
+      return -1;
+    };
+    if (const int c = existing(p.body, p.local); c >= 0) return c;
+    // A joint's two points are one point: the second body's vertex there (the tibia's knee
+    // after the femur's) would be a second contact row on it, dependent on the first.
+    for (const Joint& j : model_.joints) {
+      int c = -1;
+      if (j.parent == p.body && same(j.parent_point, p.local)) c = existing(j.child, j.child_point);
+      if (j.child == p.body && same(j.child_point, p.local)) c = existing(j.parent, j.parent_point);
+      if (c >= 0) return c;
+    }
     model_.contacts.push_back(p);
     return static_cast<int>(model_.contacts.size()) - 1;
   }

@@ -198,8 +198,10 @@ class Geometry:
                 try:
                     name = b["name"]
                     com = np.array(b.get("com", [0, 0]), dtype=float)
-                    outline = np.array(b.get("outline", []), dtype=float).reshape(-1, 2)
                     pts = {k: np.array(v, dtype=float) for k, v in (b.get("points") or {}).items()}
+                    # an outline vertex is [x, y] or the name of one of the body's points
+                    outline = np.array([pts[v] if isinstance(v, str) else v for v in b.get("outline", [])],
+                                       dtype=float).reshape(-1, 2)
                 except (KeyError, TypeError, ValueError) as e:
                     raise InputError(f"{model_path}: a body without a readable name, com, outline or points ({e})")
                 self.shapes[name] = (com, outline - com, {k: v - com for k, v in pts.items()})

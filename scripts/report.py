@@ -606,7 +606,9 @@ def inertia_rows(model):
             m, inertia, com = float(b["mass"]), float(b["inertia"]), b["com"]
         except (KeyError, TypeError, ValueError):
             continue
-        pts = list((b.get("points") or {}).values()) + list(b.get("outline") or [])
+        named = b.get("points") or {}
+        # an outline vertex is [x, y] or the name of one of the body's points
+        pts = list(named.values()) + [named.get(v, com) if isinstance(v, str) else v for v in b.get("outline") or []]
         r_max = max((math.hypot(p[0] - com[0], p[1] - com[1]) for p in pts), default=0.0)
         bound = m * r_max ** 2
         rows.append({"body": b.get("name"), "mass": m, "inertia": inertia, "r_max": r_max, "bound": bound,

@@ -138,6 +138,7 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"/bodies/0/com", json::array({1.0}), "expected [x, y]"},
                       Case{"/bodies/0/com", json::array({"a", "b"}), "expected [x, y]"},
                       Case{"/bodies/1/outline/0", json::array({0.0, "a"}), "expected [x, y]"},
+                      Case{"/bodies/1/outline/0", 5, "expected [x, y] (two numbers) or the name of a point"},
                       Case{"/joints/0/parent_point", 3, "expected [x, y]"},
                       Case{"/ground/initial_contacts/0", 1, "expected \"body.point\""},
                       Case{"/ground/foot", "tibia", "expected \"body.point\""}));
@@ -367,6 +368,56 @@ TEST(Load, UnknownPointName) {
   const json doc = prototype_document();
   EXPECT_TRUE(rejects(with(doc, "/joints/0/parent_point", "elbow"), "/joints/0/parent_point", "no point named 'elbow'"));
   EXPECT_TRUE(rejects(with(doc, "/ground/foot", "tibia.toe"), "/ground/foot", "no point named 'toe'"));
+}
+
+// An outline vertex may name one of its body's points: it is that point, wherever a --set,
+// a sweep or a calibration moves it.
+TEST(Load, OutlineVertexCanNameAPointOfItsBody) {
+  const json doc = prototype_document();
+  const json corner = doc["bodies"][0]["outline"][2];
+  json named = with(doc, "/bodies/0/points/corner", corner);
+  named = with(named, "/bodies/0/outline/2", "corner");
+  const Model by_value = model_from(doc, kFile), by_name = model_from(named, kFile);
+  EXPECT_EQ(by_name.bodies[0].outline, by_value.bodies[0].outline);
+  ASSERT_EQ(by_name.contacts.size(), by_value.contacts.size());
+  for (std::size_t c = 0; c < by_value.contacts.size(); ++c) EXPECT_EQ(by_name.contacts[c].local, by_value.contacts[c].local);
+
+  const double raised = corner[1].get<double>() + 0.004;
+  const Model moved = model_from(with(named, "/bodies/0/points/corner/1", raised), kFile);
+  EXPECT_EQ(moved.bodies[0].outline[2], Vec2(corner[0].get<double>(), raised));
+  EXPECT_EQ(moved.bodies[0].outline[1], by_value.bodies[0].outline[1]);
+}
+
+TEST(Load, OutlineVertexNamesAPointOfItsOwnBody) {
+  const json doc = prototype_document();
+  EXPECT_TRUE(rejects(with(doc, "/bodies/1/outline/0", "elbow"), "/bodies/1/outline/0", "has no point named 'elbow'"));
+  const std::string other = doc["bodies"][0]["points"].begin().key();  // another body's point
+  ASSERT_FALSE(doc["bodies"][1]["points"].contains(other));
+  EXPECT_TRUE(rejects(with(doc, "/bodies/1/outline/0", other), "/bodies/1/outline/0", "has no point named '" + other + "'"));
+}
+
+int body_named(const json& doc, const std::string& name) {
+  for (std::size_t i = 0; i < doc.at("bodies").size(); ++i)
+    if (doc["bodies"][i].at("name") == name) return static_cast<int>(i);
+  ADD_FAILURE() << "the prototype has no body '" << name << "'";
+  return 0;
+}
+
+// Two links drawn to the knee from both sides: one point of two bodies, so one contact (a
+// second would be a dependent row in any impact on it).
+TEST(Load, AVertexAtAJointIsOneContactForBothBodies) {
+  json doc = prototype_document();
+  const json& knee_joint = doc["joints"][joint_named(doc, "knee")];
+  const int parent = body_named(doc, knee_joint["parent"]), child = body_named(doc, knee_joint["child"]);
+  doc["bodies"][parent]["outline"] = json::array({knee_joint["parent_point"]});
+  doc["bodies"][child]["outline"] = json::array({knee_joint["child_point"]});
+  const Model m = model_from(doc, kFile);
+  const Joint& knee = m.joints[joint_named(doc, "knee")];
+  int at_knee = 0;
+  for (const BodyPoint& c : m.contacts)
+    at_knee += (c.body == knee.parent && (c.local - knee.parent_point).norm() < 1e-12) ||
+               (c.body == knee.child && (c.local - knee.child_point).norm() < 1e-12);
+  EXPECT_EQ(at_knee, 1);
 }
 
 TEST(Load, DuplicateBodyName) {
