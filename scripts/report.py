@@ -891,9 +891,20 @@ EXPLANATION = """Why (hand-written; the research note `/work/research/RESEARCH.m
   zero crossings around that baseline, but not the baseline's stiffness or joint position, so the calibration fits
   them. A baseline at -0.37 rad/s must then lie far enough from each crossing for omega_final to change by
   0.37 rad/s, and moving it changes its take-off rates and heights too; when the fit prefers a baseline close to
-  the crossings, the -0.37 row is the price (its term in the calibration's residuals says how much). Cases that
+  the crossings, the -0.37 row is the price (its term in the calibration's residuals says how much). The fits up
+  to session 11's paid it, and the body's take-off rate with it, while they pressed on three geometric bounds
+  (phi0, l_oc and the tibia's CoM); with those widened the fit meets both. Cases that
   only ask omega_final = 0 at the crossings could be met by an omega_final that stays near zero everywhere; the
   one-sided cases beyond each crossing (a backward flip) keep the crossings real.
+- **Distance is where the CoM is at the first touch, so it depends on the landing pitch.** jump_distance is the
+  CoM's travel until the first outline point reaches the ground; a robot that lands steeply (nose down or tail
+  down, near vertical) touches with its CoM high and early, one that lands flat touches later and further on.
+  Over the stiffness sweep the EPJ robot lands from steeply nose-down (low stiffness, still flipping forward)
+  through flat (near the zero crossing) to tail-down (high stiffness), so its distance peaks near the crossing
+  and dips beyond it (the landing-pitch figures), as the paper itself warns for a robot that lands leaning back.
+  The rigid robot has turned on past the vertical when it lands. So where the EPJ robot still flips forward, at
+  the low stiffnesses, its distance can fall short of the rigid robot's even though it leaves the ground with a
+  little more kinetic energy; the calibration asks for the distance only at the baseline.
 - **The zero crossings in x and y** are tied to the CoM position and the leg's geometry, which the paper does not
   give: a calibration that fits the one-jump rows does not pin where the line through G and O passes through the
   CoM, so these rows are the most sensitive to the reconstructed geometry.

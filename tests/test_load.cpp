@@ -308,8 +308,8 @@ TEST(Load, EpjModuleOriginIsAPointOfTheBodyFrame) {
   const json doc = prototype_document();
   EXPECT_TRUE(rejects(with(doc, "/epj/module_origin", 0.05), "/epj/module_origin", "expected [x, y]"));
   EXPECT_TRUE(rejects(with(doc, "/epj/module_origin", json::array({0.05})), "/epj/module_origin", "expected [x, y]"));
-  // Another origin moves the module (its points are given from it), which the calibrated crouch,
-  // resting on the ground within nanometres, may not survive: the prototype's own, written out.
+  // Another origin moves the module (its points are given from it), which a calibrated crouch
+  // resting close to the ground may not survive: the prototype's own, written out.
   const Vec2 origin(doc["epj"]["module_origin"][0].get<double>(), doc["epj"]["module_origin"][1].get<double>());
   const Model m = model_from(with(doc, "/epj/module_origin", json::array({origin.x(), origin.y()})), kFile);
   EXPECT_TRUE(m.epj.has_module_origin);

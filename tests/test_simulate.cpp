@@ -1168,10 +1168,10 @@ TEST(ModuleOrigin, MovingTheJointLeavesTheRigidRobotAlone) {
   doc["epj"]["enabled"] = false;
   const Result moving_module_base = run(doc);
   ASSERT_EQ(moving_module_base.status, Status::ok) << moving_module_base.message;
-  // Without module_origin the module, leg and foot move with O: another robot. The calibrated
-  // crouch rests on the ground within nanometres (the body lies flat, the tibia's outline
-  // touches), so a move may push a point into the ground and the pose is refused; the first
-  // of these 1 mm moves that assembles is the one compared.
+  // Without module_origin the module, leg and foot move with O: another robot. A calibrated
+  // crouch may rest close to the ground (fits have left the body's tail from nanometres to
+  // 0.1 mm above it), so a move may push a point into the ground and the pose is refused; the
+  // first of these 1 mm moves that assembles is the one compared.
   int compared = 0;
   for (const auto& [dx, dy] : std::vector<std::pair<double, double>>{{0, -0.001}, {0, 0.001}, {-0.001, 0}, {0.001, 0}}) {
     Result moved;
