@@ -360,7 +360,8 @@ class ModelBuilder {
       for (std::size_t k = 0; k < outline.size(); ++k) {
         const auto vertex = [&] { return index_pointer(r.at("outline"), k); };
         if (!outline[k].is_string()) {
-          if (!outline[k].is_array()) throw InputError(file_, vertex(), "expected [x, y] (two numbers) or the name of a point of '" + b.name + "'");
+          if (!outline[k].is_array())
+            throw InputError(file_, vertex(), "expected [x, y] (two numbers) or the name of a point of '" + b.name + "'");
           b.outline.push_back(r.check_vec2(outline[k], vertex));
           continue;
         }

@@ -22,8 +22,9 @@ Modes:
                    robustness study, with the share of rows that land without flipping.
 
 Rows whose status is not `ok` are never dropped silently: lines have gaps there and each
-such row is a marker (its value if it has one, else on the lower edge of the plot), one
-marker shape per status, counted in the legend. Units follow the paper: stiffness in N/m,
+such row is a marker (at its value if it has one within the ok rows' range, on the upper
+or lower edge of the plot if it lies above or below it, on the lower edge if it has none),
+one marker shape per status, counted in the legend. Units follow the paper: stiffness in N/m,
 joint position in mm, angular velocity in rad/s, height in cm, distance in m, landing pitch
 in degrees; unknown columns are plotted raw.
 
@@ -442,7 +443,8 @@ def ordered_groups(sw, group, mask):
 
 def draw_status_markers(ax, xs, ys, statuses, color, counts):
     """Rows that are not ok: at their value if it is finite and inside the y range of the ok
-    rows, else on the lower edge of the plot (on the x axis). Call after the ok lines."""
+    rows; a finite value above that range on the upper edge of the plot, one below it or no
+    value on the lower edge (on the x axis). Call after the ok lines."""
     lo, hi = ax.get_ylim()
     edge = mtransforms.blended_transform_factory(ax.transData, ax.transAxes)
     for st in sorted(set(statuses)):
@@ -454,7 +456,8 @@ def draw_status_markers(ax, xs, ys, statuses, color, counts):
             ax.plot([xs[i] for i in inside], [ys[i] for i in inside], linestyle="none", marker=m,
                     markersize=6, markerfacecolor="none", markeredgecolor=color, markeredgewidth=1.3, zorder=4)
         if onedge:
-            ax.plot([xs[i] for i in onedge], [0.0] * len(onedge), linestyle="none", marker=m, markersize=6,
+            ax.plot([xs[i] for i in onedge], [1.0 if math.isfinite(ys[i]) and ys[i] > hi else 0.0 for i in onedge],
+                    linestyle="none", marker=m, markersize=6,
                     color=color, markerfacecolor="none" if m not in ("x", "X", "P", "*") else color,
                     markeredgewidth=1.2, transform=edge, clip_on=False, zorder=6)
         counts[st] = counts.get(st, 0) + len(sel)

@@ -252,5 +252,31 @@ class Plots(unittest.TestCase):
         self.assert_user_error(run(PLOT_TRAJ, t1, "--model", other), "no body")
 
 
+class StatusMarkers(unittest.TestCase):
+    """plot_sweep's markers for rows that are not ok: at their value inside the ok rows' y range,
+    on the upper edge above it, on the lower edge below it or without a value."""
+
+    def test_edges(self):
+        sys.path.insert(0, SCRIPTS)
+        try:
+            import plot_sweep
+        finally:
+            sys.path.pop(0)
+        fig, ax = plot_sweep.plt.subplots()
+        ax.set_ylim(0.0, 1.0)
+        xs, ys = [1.0, 2.0, 3.0, 4.0], [0.5, 5.0, -5.0, math.nan]
+        counts = {}
+        plot_sweep.draw_status_markers(ax, xs, ys, ["no_relock"] * 4, "r", counts)
+        self.assertEqual(counts, {"no_relock": 4})
+        self.assertEqual(ax.get_ylim(), (0.0, 1.0))
+        placed = {}
+        for line in ax.lines:
+            in_axes_units = line.get_transform() != ax.transData
+            for x, y in zip(line.get_xdata(), line.get_ydata()):
+                placed[x] = ("edge" if in_axes_units else "data", y)
+        self.assertEqual(placed, {1.0: ("data", 0.5), 2.0: ("edge", 1.0), 3.0: ("edge", 0.0), 4.0: ("edge", 0.0)})
+        plot_sweep.plt.close(fig)
+
+
 if __name__ == "__main__":
     unittest.main(verbosity=2)
