@@ -12,6 +12,8 @@
 #include <set>
 #include <sstream>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 namespace jumpsim {
 
@@ -552,33 +554,40 @@ class ModelBuilder {
       auto at = [&] { return index_pointer(r.at("initial_contacts"), i); };
       const int c = add_contact(body_point_at(initial[i], at));
       if (c < 0) throw InputError(file_, at(), "the foot is always on the ground at t = 0; list other points here");
-      for (int other : model_.initial_contacts)
-        if (other == c) throw InputError(file_, at(), "listed twice");
+      for (std::size_t k = 0; k < model_.initial_contacts.size(); ++k)
+        if (model_.initial_contacts[k] == c)
+          throw InputError(file_, at(), "listed twice: the same point as " + index_pointer(r.at("initial_contacts"), k) +
+                                            " (or the same pin of a joint)");
       model_.initial_contacts.push_back(c);
     }
     r.finish();
   }
 
   int add_contact(const BodyPoint& p) {
+    const auto same = [](const Vec2& a, const Vec2& b) { return (a - b).norm() < 1e-12; };
+    // The points that are p: itself and, through the revolute joints pinned there, the joint's
+    // point on every body the pin connects (a pin may join more than two bodies).
+    std::vector<std::pair<int, Vec2>> one_point{{p.body, p.local}};
+    const auto known = [&](int body, const Vec2& local) {
+      return std::any_of(one_point.begin(), one_point.end(),
+                         [&](const auto& q) { return q.first == body && same(q.second, local); });
+    };
+    for (std::size_t k = 0; k < one_point.size(); ++k) {
+      const auto [body, local] = one_point[k];
+      for (const Joint& j : model_.joints) {
+        if (j.parent == body && same(j.parent_point, local) && !known(j.child, j.child_point))
+          one_point.emplace_back(j.child, j.child_point);
+        if (j.child == body && same(j.child_point, local) && !known(j.parent, j.parent_point))
+          one_point.emplace_back(j.parent, j.parent_point);
+      }
+    }
     // The foot is its own contact (pinned in stance, then a free point); a vertex on it would
     // sit at zero height through the whole stance.
-    const BodyPoint& f = model_.foot.point;
-    if (f.body == p.body && (f.local - p.local).norm() < 1e-12) return -1;
-    const auto same = [](const Vec2& a, const Vec2& b) { return (a - b).norm() < 1e-12; };
-    const auto existing = [&](int body, const Vec2& local) {
-      for (std::size_t c = 0; c < model_.contacts.size(); ++c)
-        if (model_.contacts[c].body == body && same(model_.contacts[c].local, local)) return static_cast<int>(c);
-      return -1;
-    };
-    if (const int c = existing(p.body, p.local); c >= 0) return c;
-    // A joint's two points are one point: the second body's vertex there (the tibia's knee
-    // after the femur's) would be a second contact row on it, dependent on the first.
-    for (const Joint& j : model_.joints) {
-      int c = -1;
-      if (j.parent == p.body && same(j.parent_point, p.local)) c = existing(j.child, j.child_point);
-      if (j.child == p.body && same(j.child_point, p.local)) c = existing(j.parent, j.parent_point);
-      if (c >= 0) return c;
-    }
+    if (known(model_.foot.point.body, model_.foot.point.local)) return -1;
+    // One contact a point: a second (the tibia's knee vertex after the femur's) would be a
+    // contact row dependent on the first.
+    for (std::size_t c = 0; c < model_.contacts.size(); ++c)
+      if (known(model_.contacts[c].body, model_.contacts[c].local)) return static_cast<int>(c);
     model_.contacts.push_back(p);
     return static_cast<int>(model_.contacts.size()) - 1;
   }

@@ -56,7 +56,8 @@ nlohmann::json without_module_origin(nlohmann::json doc) {
     const auto shift = [&](nlohmann::json& p) { p[0] = p[0].get<double>() + dx, p[1] = p[1].get<double>() + dy; };
     shift(body["com"]);
     for (auto& [name, p] : body["points"].items()) shift(p);
-    for (nlohmann::json& p : body["outline"]) shift(p);
+    for (nlohmann::json& p : body["outline"])
+      if (!p.is_string()) shift(p);  // a named vertex moves with its point
   }
   epj.erase("module_origin");
   return doc;

@@ -420,6 +420,46 @@ TEST(Load, AVertexAtAJointIsOneContactForBothBodies) {
   EXPECT_EQ(at_knee, 1);
 }
 
+// A pin joining three bodies (the box's corner, arm a and arm b) and an arm pinned at the
+// foot: every vertex at the pin is one contact, whichever body's vertex comes first, and a
+// vertex pinned at the foot is none (the foot is its own contact).
+TEST(Load, APinOfSeveralBodiesIsOneContactAndOneAtTheFootIsNone) {
+  const auto arm = [](const std::string& name, double length) {
+    return json{{"name", name}, {"mass", 0.01}, {"inertia", 1e-5}, {"com", {length / 2, 0.0}},
+                {"points", {{"pin", {0.0, 0.0}}}}, {"outline", {"pin", {length, 0.0}}}};
+  };
+  const auto joint = [](const std::string& parent, const std::string& parent_point, const std::string& child, double angle) {
+    return json{{"name", parent + "_" + child}, {"parent", parent}, {"child", child}, {"parent_point", parent_point},
+                {"child_point", "pin"}, {"angle", angle}};
+  };
+  // b before a, its parent: a's vertex finds b's contact through a joint of which a is the parent.
+  json doc = test::box_document();
+  doc["bodies"][0]["points"]["corner"] = {0.1, 0.05};
+  doc["bodies"].push_back(arm("b", 0.05));
+  doc["bodies"].push_back(arm("a", 0.1));
+  doc["bodies"].push_back(arm("c", 0.04));
+  doc["joints"] = {joint("box", "corner", "a", 0.0), joint("a", "pin", "b", 0.3), joint("box", "foot", "c", 1.5)};
+  const auto count_at = [](const Model& m, int body, const Vec2& body_frame) {
+    int n = 0;
+    for (const BodyPoint& c : m.contacts) n += c.body == body && (c.local - (body_frame - m.bodies[body].com)).norm() < 1e-12;
+    return n;
+  };
+  for (const bool corner_is_a_vertex : {true, false}) {
+    SCOPED_TRACE(corner_is_a_vertex ? "the box's corner is a vertex" : "only the arms have a vertex at the pin");
+    if (!corner_is_a_vertex) doc["bodies"][0]["outline"][2] = {0.1, 0.049};
+    const Model m = model_from(doc, kFile);
+    EXPECT_EQ(count_at(m, 0, Vec2(0.1, 0.05)) + count_at(m, 1, Vec2::Zero()) + count_at(m, 2, Vec2::Zero()), 1);
+    EXPECT_EQ(count_at(m, 3, Vec2::Zero()), 0);
+    // The box's corners, the pin when it is not one of them, each arm's free end.
+    EXPECT_EQ(m.contacts.size(), 4u + (corner_is_a_vertex ? 0 : 1) + 3);
+  }
+  // The pin under two names is one initial contact, listed twice; c's pin is the foot.
+  doc["ground"]["initial_contacts"] = {"a.pin", "b.pin"};
+  EXPECT_TRUE(rejects(doc, "/ground/initial_contacts/1", "the same point as /ground/initial_contacts/0"));
+  doc["ground"]["initial_contacts"] = {"c.pin"};
+  EXPECT_TRUE(rejects(doc, "/ground/initial_contacts/0", "the foot is always on the ground"));
+}
+
 TEST(Load, DuplicateBodyName) {
   const json doc = prototype_document();
   EXPECT_TRUE(rejects(with(doc, "/bodies/1/name", doc["bodies"][0]["name"]), "/bodies/1/name", "duplicate body name"));

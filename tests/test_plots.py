@@ -100,7 +100,7 @@ def trajectory(folder, name, epj=True):
          "outline": [[0, 0], [0.1, 0], [0.1, 0.03], [0, 0.03]]},
         {"name": "leg", "mass": 0.03, "inertia": 1e-6, "com": [0.02, 0.0],
          "points": {"hinge": [0.0, 0.0], "foot": [0.04, 0.0]},
-         "outline": [[0.0, 0.0], [0.04, 0.0]]}],
+         "outline": ["hinge", "foot"]}],  # vertices by point name, as the prototype's links
         "outputs": {"body": "body", "leg": "leg"}}
     mpath = write(os.path.join(folder, "model.json"), json.dumps(model))
     head = ["t", "phase"]
