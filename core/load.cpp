@@ -295,14 +295,18 @@ class ModelBuilder {
   }
   // A point on a body: a named point of that body, or [x, y] in its frame.
   Vec2 point_on(ObjectReader& r, std::string_view key, int body) {
-    const json& v = r.raw(key);
+    return point_of(r, model_.bodies[body], r.raw(key), [&] { return r.at(key); });
+  }
+  // v, [x, y] or the name of one of b's points, in b's frame; pointer() names v in an error.
+  template <class Pointer>
+  Vec2 point_of(ObjectReader& r, const Body& b, const json& v, Pointer&& pointer) const {
     if (v.is_string()) {
-      const Body& b = model_.bodies[body];
       for (const auto& p : b.points)
         if (p.name == v.get<std::string>()) return p.local;
-      r.fail(key, "body '" + b.name + "' has no point named '" + v.get<std::string>() + "'");
+      throw InputError(file_, pointer(), "body '" + b.name + "' has no point named '" + v.get<std::string>() + "'");
     }
-    return r.check_vec2(v, [&] { return r.at(key); });
+    if (!v.is_array()) throw InputError(file_, pointer(), "expected [x, y] (two numbers) or the name of a point of '" + b.name + "'");
+    return r.check_vec2(v, pointer);
   }
   // "body.point" -> a point relative to that body's CoM.
   BodyPoint body_point(ObjectReader& r, std::string_view key) {
@@ -359,20 +363,8 @@ class ModelBuilder {
       // A vertex is [x, y] or the name of one of the body's points, so that an outline follows
       // the points a study or a calibration moves (a link drawn from "hip" to "knee").
       const json& outline = r.array("outline", false);
-      for (std::size_t k = 0; k < outline.size(); ++k) {
-        const auto vertex = [&] { return index_pointer(r.at("outline"), k); };
-        if (!outline[k].is_string()) {
-          if (!outline[k].is_array())
-            throw InputError(file_, vertex(), "expected [x, y] (two numbers) or the name of a point of '" + b.name + "'");
-          b.outline.push_back(r.check_vec2(outline[k], vertex));
-          continue;
-        }
-        const std::string name = outline[k].get<std::string>();
-        const auto p = std::find_if(b.points.begin(), b.points.end(), [&](const NamedPoint& np) { return np.name == name; });
-        if (p == b.points.end())
-          throw InputError(file_, vertex(), "body '" + b.name + "' has no point named '" + name + "' (a vertex is [x, y] or a point's name)");
-        b.outline.push_back(p->local);
-      }
+      for (std::size_t k = 0; k < outline.size(); ++k)
+        b.outline.push_back(point_of(r, b, outline[k], [&] { return index_pointer(r.at("outline"), k); }));
       r.finish();
       model_.bodies.push_back(std::move(b));
     }

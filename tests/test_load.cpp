@@ -403,6 +403,13 @@ int body_named(const json& doc, const std::string& name) {
   return 0;
 }
 
+// The contacts on `body` at `local` (relative to the body's CoM, as contacts are stored).
+int contacts_at(const Model& m, int body, const Vec2& local) {
+  int n = 0;
+  for (const BodyPoint& c : m.contacts) n += c.body == body && (c.local - local).norm() < 1e-12;
+  return n;
+}
+
 // Two links drawn to the knee from both sides: one point of two bodies, so one contact (a
 // second would be a dependent row in any impact on it).
 TEST(Load, AVertexAtAJointIsOneContactForBothBodies) {
@@ -413,11 +420,7 @@ TEST(Load, AVertexAtAJointIsOneContactForBothBodies) {
   doc["bodies"][child]["outline"] = json::array({knee_joint["child_point"]});
   const Model m = model_from(doc, kFile);
   const Joint& knee = m.joints[joint_named(doc, "knee")];
-  int at_knee = 0;
-  for (const BodyPoint& c : m.contacts)
-    at_knee += (c.body == knee.parent && (c.local - knee.parent_point).norm() < 1e-12) ||
-               (c.body == knee.child && (c.local - knee.child_point).norm() < 1e-12);
-  EXPECT_EQ(at_knee, 1);
+  EXPECT_EQ(contacts_at(m, knee.parent, knee.parent_point) + contacts_at(m, knee.child, knee.child_point), 1);
 }
 
 // A pin joining three bodies (the box's corner, arm a and arm b) and an arm pinned at the
@@ -440,9 +443,7 @@ TEST(Load, APinOfSeveralBodiesIsOneContactAndOneAtTheFootIsNone) {
   doc["bodies"].push_back(arm("c", 0.04));
   doc["joints"] = {joint("box", "corner", "a", 0.0), joint("a", "pin", "b", 0.3), joint("box", "foot", "c", 1.5)};
   const auto count_at = [](const Model& m, int body, const Vec2& body_frame) {
-    int n = 0;
-    for (const BodyPoint& c : m.contacts) n += c.body == body && (c.local - (body_frame - m.bodies[body].com)).norm() < 1e-12;
-    return n;
+    return contacts_at(m, body, body_frame - m.bodies[body].com);
   };
   for (const bool corner_is_a_vertex : {true, false}) {
     SCOPED_TRACE(corner_is_a_vertex ? "the box's corner is a vertex" : "only the arms have a vertex at the pin");
