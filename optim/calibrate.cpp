@@ -1,8 +1,13 @@
-// calibrate mode: weighted least squares of outputs of one or more cases against targets.
+// calibrate mode: weighted least squares of outputs of one or more cases against targets, by
+// an NLopt search on the sum of weighted squares or by a Ceres trust region on the residuals.
 #include "drivers.hpp"
+#include "identifiability.hpp"
+#include "least_squares.hpp"
 #include "report.hpp"
 
 #include "core/outputs.hpp"
+
+#include <cmath>
 
 namespace jumpsim::optim {
 
@@ -44,63 +49,40 @@ std::vector<TargetFit> fit_targets(const CalibrateSpec& c, const std::vector<swe
   return fits;
 }
 
-}  // namespace
-
-json run_calibrate(const OptimizeStudy& study, const RunSettings& settings) {
-  const SearchSpec& s = study.search;
-  const CalibrateSpec& c = study.calibrate;
-  const sweep::PointEvaluator evaluator(study.model_document, study.model_file, settings.simulate);
-  // The starts run in parallel; the few cases of one evaluation run in sequence (a parallel
-  // region per evaluation of a millisecond costs more than it gains on a busy machine).
-  const int case_threads = 1;
-
-  const Problem problem = [&](const std::vector<double>& x) {
-    const std::vector<sweep::PointResult> results = evaluator.evaluate(case_points(study, x), case_threads);
-    Evaluation e;
-    e.objective = 0;
-    for (std::size_t k = 0; k < results.size(); ++k)
-      if (!results[k].simulated || results[k].result.status != Status::ok) {
-        e.ok = false;
-        e.status = results[k].status;
-        e.message = "case " + c.cases[k].name + ": " + results[k].message;
-        break;
-      }
-    for (const TargetFit& f : fit_targets(c, results)) {
-      e.outputs.push_back(f.value);
-      e.objective += f.weighted_square;
+// The first case that failed (not simulated, or not ok), as "case NAME: message"; "" if none.
+bool first_failure(const CalibrateSpec& c, const std::vector<sweep::PointResult>& results, std::string& status, std::string& message) {
+  for (std::size_t k = 0; k < results.size(); ++k)
+    if (!results[k].simulated || results[k].result.status != Status::ok) {
+      status = results[k].status;
+      message = "case " + c.cases[k].name + ": " + results[k].message;
+      return true;
     }
-    return e;
-  };
-  MinimizeSettings ms;
-  ms.search = s;
-  ms.threads = settings.threads;
-  ms.stop = settings.stop;
-  const MinimizeReport rep = minimize(ms, problem);
+  return false;
+}
 
-  std::vector<std::string> columns;
-  for (const Target& t : c.targets) columns.push_back(target_column(study, t));
-  write_file(study.csv, history_csv(s, columns, rep));
-
-  json out = {{"algorithm", algorithm_name(s.algorithm)}, {"evaluations", rep.evaluations},
-              {"simulations", rep.evaluations * static_cast<long>(c.cases.size())}, {"failed_evaluations", rep.failures},
-              {"history", study.csv}, {"starts", starts_json(s, rep)}};
-  if (rep.interrupted) out["interrupted"] = true;
-  if (s.local_algorithm) out["local_algorithm"] = algorithm_name(*s.local_algorithm);
+json cases_json(const CalibrateSpec& c) {
   json cases = json::array();
   for (const Case& k : c.cases) {
     json set = json::object();
     for (const Override& o : k.set) set[o.pointer] = o.value;
     cases.push_back({{"name", k.name}, {"set", set}});
   }
-  out["cases"] = cases;
-  if (rep.best < 0) {
-    out["fitted"] = nullptr;
-    out["message"] = "every evaluation failed: nothing was fitted (see the history)";
-    return out;
-  }
-  const StartReport& best = rep.starts[static_cast<std::size_t>(rep.best)];
-  // The fitted point once more, for the residual table.
-  const std::vector<sweep::PointResult> results = evaluator.evaluate(case_points(study, best.x), settings.threads);
+  return cases;
+}
+
+std::vector<std::string> target_columns(const OptimizeStudy& study) {
+  std::vector<std::string> columns;
+  for (const Target& t : study.calibrate.targets) columns.push_back(target_column(study, t));
+  return columns;
+}
+
+// The fitted point simulated once more: its residual table, case statuses and the fitted
+// model file, into `out`.
+void report_fit(const OptimizeStudy& study, const RunSettings& settings, const sweep::PointEvaluator& evaluator, const std::vector<double>& x,
+                json& out) {
+  const SearchSpec& s = study.search;
+  const CalibrateSpec& c = study.calibrate;
+  const std::vector<sweep::PointResult> results = evaluator.evaluate(case_points(study, x), settings.threads);
   out["simulations"] = out["simulations"].get<long>() + static_cast<long>(c.cases.size());
   json residuals = json::array();
   double objective = 0;
@@ -117,17 +99,170 @@ json run_calibrate(const OptimizeStudy& study, const RunSettings& settings) {
   json statuses = json::object();
   for (std::size_t k = 0; k < results.size(); ++k) statuses[c.cases[k].name] = results[k].status;
   json fitted_model = study.model_document;
-  for (std::size_t i = 0; i < best.x.size(); ++i) fitted_model[json::json_pointer(s.parameters[i].param)] = best.x[i];
+  for (std::size_t i = 0; i < x.size(); ++i) fitted_model[json::json_pointer(s.parameters[i].param)] = x[i];
   write_file(study.fitted_model, fitted_model.dump(2) + "\n");
-  out["fitted"] = parameters_json(s, best.x);
+  out["fitted"] = parameters_json(s, x);
   out["objective"] = number_or_null(objective);
   out["residuals"] = residuals;
   out["case_status"] = statuses;
+  out["fitted_model"] = study.fitted_model;
+}
+
+json run_calibrate_nlopt(const OptimizeStudy& study, const RunSettings& settings, const sweep::PointEvaluator& evaluator) {
+  const SearchSpec& s = study.search;
+  const CalibrateSpec& c = study.calibrate;
+  // The starts run in parallel; the few cases of one evaluation run in sequence (a parallel
+  // region per evaluation of a millisecond costs more than it gains on a busy machine).
+  const int case_threads = 1;
+
+  const Problem problem = [&](const std::vector<double>& x) {
+    const std::vector<sweep::PointResult> results = evaluator.evaluate(case_points(study, x), case_threads);
+    Evaluation e;
+    e.objective = 0;
+    if (first_failure(c, results, e.status, e.message)) e.ok = false;
+    for (const TargetFit& f : fit_targets(c, results)) {
+      e.outputs.push_back(f.value);
+      e.objective += f.weighted_square;
+    }
+    return e;
+  };
+  MinimizeSettings ms;
+  ms.search = s;
+  ms.threads = settings.threads;
+  ms.stop = settings.stop;
+  const MinimizeReport rep = minimize(ms, problem);
+  write_file(study.csv, history_csv(s, target_columns(study), rep.history));
+
+  json out = {{"algorithm", algorithm_name(s.algorithm)}, {"evaluations", rep.evaluations},
+              {"simulations", rep.evaluations * static_cast<long>(c.cases.size())}, {"failed_evaluations", rep.failures},
+              {"history", study.csv}, {"starts", starts_json(s, rep)}};
+  if (rep.interrupted) out["interrupted"] = true;
+  if (s.local_algorithm) out["local_algorithm"] = algorithm_name(*s.local_algorithm);
+  out["cases"] = cases_json(c);
+  if (rep.best < 0) {
+    out["fitted"] = nullptr;
+    out["message"] = "every evaluation failed: nothing was fitted (see the history)";
+    return out;
+  }
+  const StartReport& best = rep.starts[static_cast<std::size_t>(rep.best)];
+  report_fit(study, settings, evaluator, best.x, out);
   out["best_start"] = best.start;
   out["nlopt_code"] = result_code_name(best.code);
   out["nlopt_result"] = best.result;
-  out["fitted_model"] = study.fitted_model;
   return out;
+}
+
+// Which parameters the targets determine, from the best start's final Jacobian.
+json identifiability_json(const SearchSpec& s, const LeastSquaresSpec& ls, const LeastSquaresStart& best) {
+  const Identifiability id = identifiability(best.jacobian_u, ls.rank_tol);
+  json params = json::array();
+  for (std::size_t i = 0; i < id.determined.size(); ++i) {
+    const Parameter& p = s.parameters[i];
+    const double x = best.x[i];
+    json at_bound = nullptr;
+    if (x <= p.lo) at_bound = "lo";
+    else if (x >= p.hi) at_bound = "hi";
+    params.push_back({{"name", p.name}, {"determined", id.determined[i]}, {"verdict", determined_verdict(id.determined[i])},
+                      {"at_bound", at_bound}});
+  }
+  json directions = json::array();
+  for (std::size_t j = 0; j < id.singular_values.size(); ++j) {
+    json combination = json::object();
+    for (const Component& c : id.combinations[j]) combination[s.parameters[c.parameter].name] = c.weight;
+    directions.push_back({{"singular_value", id.singular_values[j]}, {"determined", static_cast<int>(j) < id.rank},
+                          {"combination", combination}});
+  }
+  const std::size_t n = s.parameters.size();
+  return {{"rank", id.rank},
+          {"rank_tol", ls.rank_tol},
+          {"undetermined_directions", static_cast<int>(n) - id.rank},
+          {"singular_values", id.singular_values},
+          {"parameters", params},
+          {"directions", directions},
+          {"units", "singular values of d(sqrt(weight) x residual) / du, u = (x - lo) / (hi - lo): per whole bound width"}};
+}
+
+json least_squares_starts_json(const SearchSpec& s, const LeastSquaresReport& rep) {
+  json out = json::array();
+  for (const LeastSquaresStart& st : rep.starts)
+    out.push_back({{"start", st.start},
+                   {"from", parameters_json(s, st.x0)},
+                   {"best", parameters_json(s, st.x)},
+                   {"objective", number_or_null(st.objective)},
+                   {"iterations", st.iterations},
+                   {"successful_steps", st.successful_steps},
+                   {"unsuccessful_steps", st.unsuccessful_steps},
+                   {"evaluations", st.evaluations},
+                   {"failures", st.failures},
+                   {"jacobians", st.jacobians},
+                   {"one_sided_columns", st.one_sided_columns},
+                   {"held_columns", st.held_columns},
+                   {"ceres_termination", st.termination},
+                   {"ceres_message", st.message}});
+  return out;
+}
+
+json run_calibrate_least_squares(const OptimizeStudy& study, const RunSettings& settings, const sweep::PointEvaluator& evaluator) {
+  const SearchSpec& s = study.search;
+  const CalibrateSpec& c = study.calibrate;
+  const LeastSquaresSpec& ls = *c.least_squares;
+  const std::size_t cases = c.cases.size();
+
+  // Every point's cases in one parallel batch, regrouped per point.
+  const ResidualBatch batch = [&](const std::vector<std::vector<double>>& xs) {
+    std::vector<sweep::PointValues> points;
+    for (const auto& x : xs)
+      for (auto& p : case_points(study, x)) points.push_back(std::move(p));
+    const std::vector<sweep::PointResult> all = evaluator.evaluate(points, settings.threads);
+    std::vector<ResidualEvaluation> out(xs.size());
+    for (std::size_t k = 0; k < xs.size(); ++k) {
+      const std::vector<sweep::PointResult> results(all.begin() + static_cast<std::ptrdiff_t>(k * cases),
+                                                    all.begin() + static_cast<std::ptrdiff_t>((k + 1) * cases));
+      ResidualEvaluation& e = out[k];
+      if (first_failure(c, results, e.status, e.message)) e.ok = false;
+      const std::vector<TargetFit> fits = fit_targets(c, results);
+      for (std::size_t i = 0; i < fits.size(); ++i) {
+        e.outputs.push_back(fits[i].value);
+        e.residuals.push_back(std::sqrt(c.targets[i].weight) * fits[i].residual);
+      }
+    }
+    return out;
+  };
+  const LeastSquaresReport rep = least_squares(s, ls, c.targets.size(), batch, settings.stop);
+  write_file(study.csv, history_csv(s, target_columns(study), rep.history, "objective"));
+
+  json steps = json::object();
+  for (std::size_t i = 0; i < s.parameters.size(); ++i) steps[s.parameters[i].name] = rep.steps[i];
+  json out = {{"algorithm", trust_region_name(ls.method)},
+              {"solver", "ceres"},
+              {"evaluations", rep.evaluations},
+              {"simulations", rep.evaluations * static_cast<long>(cases)},
+              {"failed_evaluations", rep.failures},
+              {"history", study.csv},
+              {"jacobian", {{"differences", differences_name(ls.differences)}, {"relative_step", ls.relative_step}, {"steps", steps}}},
+              {"starts", least_squares_starts_json(s, rep)}};
+  if (rep.interrupted) out["interrupted"] = true;
+  out["cases"] = cases_json(c);
+  if (rep.best < 0) {
+    out["fitted"] = nullptr;
+    out["message"] = "every start's first simulation failed: nothing was fitted (see the history)";
+    return out;
+  }
+  const LeastSquaresStart& best = rep.starts[static_cast<std::size_t>(rep.best)];
+  report_fit(study, settings, evaluator, best.x, out);
+  out["best_start"] = best.start;
+  out["ceres_termination"] = best.termination;
+  out["ceres_message"] = best.message;
+  out["identifiability"] = identifiability_json(s, ls, best);
+  return out;
+}
+
+}  // namespace
+
+json run_calibrate(const OptimizeStudy& study, const RunSettings& settings) {
+  const sweep::PointEvaluator evaluator(study.model_document, study.model_file, settings.simulate);
+  return study.calibrate.least_squares ? run_calibrate_least_squares(study, settings, evaluator)
+                                       : run_calibrate_nlopt(study, settings, evaluator);
 }
 
 }  // namespace jumpsim::optim

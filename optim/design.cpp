@@ -62,7 +62,7 @@ json run_design(const OptimizeStudy& study, const RunSettings& settings) {
 
   std::vector<std::string> columns;
   for (const sweep::OutputField* f : reported) columns.push_back(f->name);
-  write_file(study.csv, history_csv(s, columns, rep));
+  write_file(study.csv, history_csv(s, columns, rep.history));
 
   json out = {{"objective", m.objective->name},
               {"sense", maximize ? "maximize" : "minimize"},

@@ -32,6 +32,7 @@ struct Record {  // one evaluation, for the history
   std::vector<double> x;
   Evaluation evaluation;
   double objective_seen = 0;  // what NLopt was given (a penalty at a failed point)
+  const char* role = "";      // least squares: "start", "trial" or "jacobian"
 };
 
 struct StartReport {

@@ -4,6 +4,7 @@
 #include "core/outputs.hpp"
 #include "sweep/csv.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -88,15 +89,19 @@ void write_file(const std::string& path, const std::string& text) {
   if (std::rename(tmp.c_str(), path.c_str()) != 0) throw InputError(path, "", std::string("cannot write: ") + std::strerror(errno));
 }
 
-std::string history_csv(const SearchSpec& s, const std::vector<std::string>& output_columns, const MinimizeReport& r) {
+std::string history_csv(const SearchSpec& s, const std::vector<std::string>& output_columns, const std::vector<Record>& history,
+                        const std::string& objective_column) {
+  const bool roles = std::any_of(history.begin(), history.end(), [](const Record& rec) { return *rec.role != 0; });
   std::vector<std::string> header{"start", "evaluation"};
+  if (roles) header.push_back("role");
   for (const Parameter& p : s.parameters) header.push_back(p.name);
   for (const std::string& c : output_columns) header.push_back(c);
-  header.insert(header.end(), {"nlopt_objective", "status", "message"});
+  header.insert(header.end(), {objective_column, "status", "message"});
   std::string out = csv_line(header);
   std::vector<std::string> row;
-  for (const Record& rec : r.history) {
+  for (const Record& rec : history) {
     row = {std::to_string(rec.start), std::to_string(rec.index)};
+    if (roles) row.push_back(rec.role);
     for (double x : rec.x) row.push_back(format_number(x));
     for (std::size_t i = 0; i < output_columns.size(); ++i)
       row.push_back(i < rec.evaluation.outputs.size() ? format_number(rec.evaluation.outputs[i]) : "nan");

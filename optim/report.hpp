@@ -28,8 +28,11 @@ std::string csv_line(const std::vector<std::string>& fields);
 // Writes a whole file (through a temporary renamed over it); an InputError if it cannot.
 void write_file(const std::string& path, const std::string& text);
 
-// The history of a search: start, evaluation, every parameter, the named outputs, the value
-// NLopt was given, status, message.
-std::string history_csv(const SearchSpec& s, const std::vector<std::string>& output_columns, const MinimizeReport& r);
+// The history of a search: start, evaluation, the role of each evaluation (least squares only:
+// start, trial or jacobian), every parameter, the named outputs, the objective the optimiser
+// was given (objective_column: "nlopt_objective", or "objective" for least squares), status,
+// message.
+std::string history_csv(const SearchSpec& s, const std::vector<std::string>& output_columns, const std::vector<Record>& history,
+                        const std::string& objective_column = "nlopt_objective");
 
 }  // namespace jumpsim::optim

@@ -31,6 +31,25 @@ const char* target_side_key(TargetSide side) {
   return "?";
 }
 
+const char* trust_region_name(TrustRegion t) {
+  switch (t) {
+    case TrustRegion::levenberg_marquardt: return "levenberg_marquardt";
+    case TrustRegion::dogleg: return "dogleg";
+    case TrustRegion::subspace_dogleg: return "subspace_dogleg";
+  }
+  return "?";
+}
+
+std::optional<TrustRegion> trust_region_from_name(const std::string& name) {
+  for (TrustRegion t : {TrustRegion::levenberg_marquardt, TrustRegion::dogleg, TrustRegion::subspace_dogleg})
+    if (name == trust_region_name(t)) return t;
+  return std::nullopt;
+}
+
+std::string trust_region_names() { return "levenberg_marquardt, dogleg, subspace_dogleg"; }
+
+const char* differences_name(Differences d) { return d == Differences::forward ? "forward" : "central"; }
+
 double target_residual(const Target& t, double output) {
   const double r = output - t.value;
   switch (t.side) {
@@ -142,6 +161,9 @@ class StudyBuilder {
     }
     const std::string name = r.string(key);
     const auto a = algorithm_from_name(name);
+    if (!a && s_.goal == Goal::calibrate && key == "algorithm")
+      r.fail(key, "unknown algorithm '" + name + "' (Ceres trust regions: " + trust_region_names() + "; derivative-free NLopt ones: " +
+                      algorithm_names(true) + ")");
     if (!a) r.fail(key, "unknown NLopt algorithm '" + name + "' (derivative-free ones: " + algorithm_names(true) + ")");
     if (!is_derivative_free(*a))
       r.fail(key, name + " needs gradients, which jumpsim does not compute; use a derivative-free algorithm (LN_* or GN_*)");
@@ -250,6 +272,7 @@ class StudyBuilder {
     if (s_.goal == Goal::calibrate) {
       read_cases(r);
       read_targets(r);
+      if (names_trust_region(r)) return read_least_squares(r);
     } else {
       s_.minimize.objective = read_output_name(r, "objective");
       if (const json* c = r.optional("constraints")) {
@@ -261,12 +284,7 @@ class StudyBuilder {
     s.algorithm = read_algorithm(r, "algorithm", constraints > 0 ? NLOPT_LN_COBYLA : NLOPT_LN_BOBYQA);
     if (needs_local_algorithm(s.algorithm)) s.local_algorithm = read_algorithm(r, "local_algorithm", NLOPT_LN_BOBYQA);
     else if (r.has("local_algorithm")) r.fail("local_algorithm", algorithm_name(s.algorithm) + " does not use a local algorithm (AUGLAG and G_MLSL do)");
-    s.starts = r.whole("starts", 1, 1, 100000);
-    s.seed = r.whole("seed", 0, 0, ~std::uint64_t{0});
-    if (r.has("start_spread")) {
-      s.start_spread = r.number("start_spread");
-      if (!(s.start_spread > 0 && s.start_spread <= 1)) r.fail("start_spread", "must be in (0, 1], got " + json(s.start_spread).dump());
-    }
+    read_starts(r);
     s.restarts = static_cast<int>(r.whole("restarts", 0, 0, 1000));
     read_stop(r);
     s.constraint_tol = r.number("constraint_tol", 1e-8);
@@ -286,6 +304,78 @@ class StudyBuilder {
       r.fail(r.has("algorithm") ? "algorithm" : "", algorithm_name(s.algorithm) + " does not take this problem (" + std::to_string(lo.size()) +
                                                         " parameters, " + std::to_string(constraints) + " constraints): " + *why + hint);
     }
+  }
+
+  void read_starts(Reader& r) {
+    SearchSpec& s = s_.search;
+    s.starts = r.whole("starts", 1, 1, 100000);
+    s.seed = r.whole("seed", 0, 0, ~std::uint64_t{0});
+    if (r.has("start_spread")) {
+      s.start_spread = r.number("start_spread");
+      if (!(s.start_spread > 0 && s.start_spread <= 1)) r.fail("start_spread", "must be in (0, 1], got " + json(s.start_spread).dump());
+    }
+  }
+
+  // A calibration whose "algorithm" names a Ceres trust region (any other name is NLopt's).
+  bool names_trust_region(Reader& r) const {
+    if (!r.has("algorithm")) return false;
+    const json& a = r.required("algorithm");
+    return a.is_string() && trust_region_from_name(a.get<std::string>());
+  }
+
+  void read_least_squares(Reader& r) {
+    SearchSpec& s = s_.search;
+    LeastSquaresSpec ls;
+    const std::string name = r.string("algorithm");
+    ls.method = *trust_region_from_name(name);
+    for (const char* key : {"local_algorithm", "restarts", "constraint_tol", "failures"})
+      if (r.has(key))
+        r.fail(key, std::string("\"") + key + "\" is for the NLopt algorithms; " + name +
+                        " (Ceres) does not take it (a failed simulation is a rejected step that shrinks the trust region)");
+    read_starts(r);
+    const json& params = r.required("parameters");
+    for (std::size_t i = 0; i < s.parameters.size(); ++i) {
+      const Parameter& p = s.parameters[i];
+      const double model = s_.model_document.at(json::json_pointer(p.param)).get<double>();
+      if (!params[i].contains("start") && (model < p.lo || model > p.hi))
+        throw InputError(file_, join(join(r.at("parameters"), i), "bounds"),
+                         "the start (the model's " + p.param + " = " + format_number(model) + ") lies outside the bounds [" +
+                             format_number(p.lo) + ", " + format_number(p.hi) + "]; widen the bounds or give a \"start\"");
+    }
+    if (const json* j = r.optional("jacobian")) {
+      Reader jr(*j, r.at("jacobian"), file_);
+      if (jr.has("differences")) {
+        const std::string d = jr.string("differences");
+        if (d == "forward") ls.differences = Differences::forward;
+        else if (d == "central") ls.differences = Differences::central;
+        else jr.fail("differences", "unknown differences '" + d + "' (known: forward, central)");
+      } else {
+        jr.optional("differences");
+      }
+      ls.relative_step = jr.number("relative_step", ls.relative_step);
+      if (!(ls.relative_step > 0 && ls.relative_step <= 0.1))
+        jr.fail("relative_step", "must be > 0 and at most 0.1 (a fraction of each parameter's bound width), got " + json(ls.relative_step).dump());
+      jr.finish();
+    }
+    if (const json* j = r.optional("stop")) {
+      Reader sr(*j, r.at("stop"), file_);
+      for (const char* key : {"maxeval", "maxtime", "xtol_rel", "xtol_abs", "ftol_rel", "ftol_abs", "stopval"})
+        if (sr.has(key))
+          sr.fail(key, std::string("\"") + key + "\" is an NLopt stop; " + name +
+                           " stops on max_iterations, function_tolerance, gradient_tolerance and parameter_tolerance");
+      ls.max_iterations = static_cast<int>(sr.whole("max_iterations", static_cast<std::uint64_t>(ls.max_iterations), 1, 1000000));
+      for (auto [key, value] : {std::pair<const char*, double*>{"function_tolerance", &ls.function_tolerance},
+                                {"gradient_tolerance", &ls.gradient_tolerance},
+                                {"parameter_tolerance", &ls.parameter_tolerance}}) {
+        *value = sr.number(key, *value);
+        if (!(*value >= 0)) sr.fail(key, "must not be negative");
+      }
+      ls.initial_trust_region_radius = sr.positive("initial_trust_region_radius", ls.initial_trust_region_radius);
+      sr.finish();
+    }
+    ls.rank_tol = r.number("rank_tol", ls.rank_tol);
+    if (!(ls.rank_tol >= 0 && ls.rank_tol < 1)) r.fail("rank_tol", "must be in [0, 1), got " + json(ls.rank_tol).dump());
+    s_.calibrate.least_squares = ls;
   }
 
   void read_stop(Reader& r) {

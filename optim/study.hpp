@@ -20,6 +20,12 @@
 //   itself), "targets": [{ "case", "output", "value", "weight" (default 1) }], search keys;
 //   minimises sum weight (output - value)^2 and writes the fitted model to output.model
 //   (default results/<stem>.model.json).
+//   "algorithm" may also name a Ceres trust region ("levenberg_marquardt", "dogleg",
+//   "subspace_dogleg"): then "jacobian": { "differences": "forward" | "central", "relative_step"
+//   (default 1e-6 of each parameter's bound width) }, "stop": { "max_iterations" (per start,
+//   default 100), "function_tolerance", "gradient_tolerance", "parameter_tolerance",
+//   "initial_trust_region_radius" }, "rank_tol" (default 1e-6), "starts", "seed", "start_spread";
+//   every parameter's start must lie within its bounds.
 // Search keys: "algorithm" (default LN_COBYLA with constraints, else LN_BOBYQA),
 //   "local_algorithm" (for AUGLAG and MLSL, default LN_BOBYQA), "starts" (default 1), "seed"
 //   (default 0), "start_spread", "restarts" (default 0), "stop": { "maxeval" (per start, default 200), "maxtime", "xtol_rel"
@@ -122,9 +128,36 @@ struct Target {
 // The target's residual: output - value, or, one-sided, its violation of the bound (0 when met).
 double target_residual(const Target& t, double output);
 
+// The trust-region strategies of Ceres Solver a calibration may use instead of an NLopt
+// algorithm ("algorithm": "levenberg_marquardt", "dogleg" or "subspace_dogleg").
+enum class TrustRegion { levenberg_marquardt, dogleg, subspace_dogleg };
+const char* trust_region_name(TrustRegion t);
+std::optional<TrustRegion> trust_region_from_name(const std::string& name);
+std::string trust_region_names();  // "levenberg_marquardt, dogleg, subspace_dogleg"
+
+enum class Differences { forward, central };
+const char* differences_name(Differences d);
+
+// A least-squares calibration on Ceres (optim/least_squares.hpp). The solver works in each
+// parameter's bound-normalised coordinate u = (x - lo) / (hi - lo), so that lengths of 1e-2 m,
+// inertias of 1e-6 kg m^2 and angles of 2 rad are steps of one scale; the finite-difference
+// step is relative_step in u, i.e. relative_step x (hi - lo) in x.
+struct LeastSquaresSpec {
+  TrustRegion method = TrustRegion::levenberg_marquardt;
+  Differences differences = Differences::forward;
+  double relative_step = 1e-6;
+  int max_iterations = 100;
+  double function_tolerance = 1e-10, gradient_tolerance = 1e-12, parameter_tolerance = 1e-10;
+  double initial_trust_region_radius = 1e4;  // Ceres' default; in u
+  // A singular value of the final Jacobian (in u) at or below rank_tol x the largest is a
+  // direction the targets do not determine.
+  double rank_tol = 1e-6;
+};
+
 struct CalibrateSpec {
   std::vector<Case> cases;
   std::vector<Target> targets;
+  std::optional<LeastSquaresSpec> least_squares;  // set: Ceres; else the search's NLopt algorithm
 };
 
 struct OptimizeStudy {

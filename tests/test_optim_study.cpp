@@ -182,6 +182,43 @@ TEST(OptimStudy, BadBlocksNameTheirPointer) {
   expect_error(with_block(c, "/cases/1/name", "on"), "/optimize/cases/1/name", "two cases are named 'on'");
 }
 
+TEST(OptimStudy, ALeastSquaresCalibrationReadsItsCeresKeys) {
+  StudyFiles f;
+  const json block = test::with(test::with(test::with(calibrate_block(), "/algorithm", "subspace_dogleg"), "/jacobian",
+                                           {{"differences", "central"}, {"relative_step", 1e-5}}),
+                                "/stop", {{"max_iterations", 7}, {"function_tolerance", 1e-9}, {"initial_trust_region_radius", 10}});
+  const OptimizeStudy s = load_optimize_study(f.write({{"optimize", test::with(block, "/rank_tol", 1e-4)}}));
+  ASSERT_TRUE(s.calibrate.least_squares);
+  const LeastSquaresSpec& ls = *s.calibrate.least_squares;
+  EXPECT_EQ(ls.method, TrustRegion::subspace_dogleg);
+  EXPECT_EQ(ls.differences, Differences::central);
+  EXPECT_EQ(ls.relative_step, 1e-5);
+  EXPECT_EQ(ls.max_iterations, 7);
+  EXPECT_EQ(ls.function_tolerance, 1e-9);
+  EXPECT_EQ(ls.initial_trust_region_radius, 10);
+  EXPECT_EQ(ls.rank_tol, 1e-4);
+  // An NLopt algorithm leaves the least-squares spec unset.
+  EXPECT_FALSE(load_optimize_study(f.write({{"optimize", calibrate_block()}})).calibrate.least_squares);
+}
+
+TEST(OptimStudy, BadLeastSquaresBlocksNameTheirPointer) {
+  const json c = test::with(calibrate_block(), "/algorithm", "levenberg_marquardt");
+  expect_error(with_block(c, "/algorithm", "levenberg_marquart"), "/optimize/algorithm", "Ceres trust regions: levenberg_marquardt");
+  expect_error(with_block(c, "/jacobian", {{"relative_step", 0}}), "/optimize/jacobian/relative_step", "must be > 0");
+  expect_error(with_block(c, "/jacobian", {{"relative_step", 0.5}}), "/optimize/jacobian/relative_step", "at most 0.1");
+  expect_error(with_block(c, "/jacobian", {{"differences", "backward"}}), "/optimize/jacobian/differences", "unknown differences 'backward'");
+  expect_error(with_block(c, "/jacobian", {{"step", 1e-6}}), "/optimize/jacobian/step", "unknown key");
+  expect_error(with_block(c, "/stop", {{"maxeval", 10}}), "/optimize/stop/maxeval", "is an NLopt stop");
+  expect_error(with_block(c, "/stop", {{"max_iterations", 0}}), "/optimize/stop/max_iterations", "a whole number from 1");
+  expect_error(with_block(c, "/stop", {{"gradient_tolerance", -1}}), "/optimize/stop/gradient_tolerance", "must not be negative");
+  expect_error(with_block(c, "/restarts", 2), "/optimize/restarts", "is for the NLopt algorithms");
+  expect_error(with_block(c, "/failures", {{"max_consecutive", 3}}), "/optimize/failures", "is for the NLopt algorithms");
+  expect_error(with_block(c, "/rank_tol", 1), "/optimize/rank_tol", "must be in [0, 1)");
+  // The model's value (the prototype's stiffness) outside the bounds, with no "start".
+  expect_error(with_block(c, "/parameters/0/bounds", {10, 20}), "/optimize/parameters/0/bounds", "lies outside the bounds [10, 20]");
+  expect_error(with_block(c, "/parameters/0/start", 5000), "/optimize/parameters/0/start", "within the bounds");
+}
+
 TEST(OptimStudy, BadTopLevelNamesItsPointer) {
   expect_error({{"optimize", zero_block()}, {"sweep", json::object()}}, "/sweep", "not \"sweep\"");
   expect_error({{"optimize", zero_block()}, {"set", {{"/epj/stiffnes", 1}}}}, "/set/~1epj~1stiffnes", "has no value");
