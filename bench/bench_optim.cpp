@@ -8,6 +8,11 @@
 //   BM_RefineBracket            the refinement of the scan's bracket alone (one thread);
 //                               counters: refine_sims, dk
 // The reference root is the same bracket refined to xtol_abs 1e-9 N/m.
+//
+//   BM_CalibratePrototype/threads:T  configs/calibrate_prototype.json (least squares from
+//                               configs/prototype_start.json) on T threads; counters:
+//                               simulations, objective (issue 18's target: <= 0.660 in <= 34,000
+//                               simulations and <= 5 % of the Nelder-Mead fit's 215 s)
 #include "optim/drivers.hpp"
 #include "optim/roots.hpp"
 #include "optim/study.hpp"
@@ -76,6 +81,18 @@ void BM_RefineBracket(benchmark::State& state) {
   state.counters["dk"] = std::abs(r.roots.at(0).value - f.reference);
 }
 BENCHMARK(BM_RefineBracket)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_CalibratePrototype(benchmark::State& state) {
+  static const op::OptimizeStudy study =
+      op::load_optimize_study(std::string(JUMPSIM_SOURCE_DIR) + "/configs/calibrate_prototype.json");
+  op::RunSettings settings;
+  settings.threads = static_cast<int>(state.range(0));
+  nlohmann::json result;
+  for (auto _ : state) result = op::run_calibrate(study, settings);
+  state.counters["simulations"] = result.at("simulations").get<double>();
+  state.counters["objective"] = result.at("objective").get<double>();
+}
+BENCHMARK(BM_CalibratePrototype)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
 
 }  // namespace
 

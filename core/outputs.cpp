@@ -51,6 +51,9 @@ nlohmann::json result_to_json(const Model& m, const Result& r) {
       {"t_relock", number_or_null(r.t_relock)},
       {"t_apex", number_or_null(r.t_apex)},
       {"t_land", number_or_null(r.t_land)},
+      {"epj_max_opening", number_or_null(r.epj_max_opening)},
+      {"t_epj_max_opening", number_or_null(r.t_epj_max_opening)},
+      {"epj_preload", number_or_null(r.epj_preload)},
       {"angular_momentum_takeoff", number_or_null(r.angular_momentum_takeoff)},
       {"energy_stored", number_or_null(r.energy_stored)},
       {"energy_kinetic_takeoff", number_or_null(r.energy_kinetic_takeoff)},
@@ -80,6 +83,8 @@ void print_summary(std::ostream& out, const Model& m, const Result& r) {
   line("jump_height", r.jump_height, "cm", 100.0);
   line("jump_distance", r.jump_distance, "m");
   line("landing_pitch", r.landing_pitch, "rad");
+  line("epj_max_opening", r.epj_max_opening, "deg", 180.0 / M_PI);
+  line("epj_preload", r.epj_preload, "N");
   line("energy_stored", r.energy_stored, "J");
   line("energy_kinetic_takeoff", r.energy_kinetic_takeoff, "J");
   line("energy_dissipated", r.energy_dissipated, "J");

@@ -37,6 +37,11 @@ struct Result {
   double jump_distance = kNaN;        // m, CoM x at landing - initial CoM x
   double landing_pitch = kNaN;        // rad, body pitch at touchdown - initial pitch
   double t_release = kNaN, t_takeoff = kNaN, t_relock = kNaN, t_apex = kNaN, t_land = kNaN;  // s
+  // The EPJ's widest opening, max(phi) - phi0 while open (rad, opening positive: the spring's
+  // stretch grows with it), and when it was reached (s); NaN if the EPJ never opened. Taken at
+  // the integrator's step ends and events (steps of ~0.1 ms: the maximum to ~1e-5 rad).
+  double epj_max_opening = kNaN, t_epj_max_opening = kNaN;
+  double epj_preload = kNaN;  // N, the EPJ spring's tension while shut (negative: compressed)
   double angular_momentum_takeoff = kNaN;  // kg m^2/s, about the system CoM
   double energy_stored = kNaN;             // J, elastic energy at t = 0
   double energy_kinetic_takeoff = kNaN;    // J

@@ -241,6 +241,7 @@ class Run {
  private:
   void sample(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v, bool rigid);
   void track_height(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v);
+  void track_opening(double t, const Eigen::VectorXd& q);
   void record_takeoff(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v);
   void after_reset(double t, Eigen::VectorXd& q, Eigen::VectorXd& v, bool impact);
   void sample_until(double t_end, bool inclusive);
@@ -288,6 +289,15 @@ void Run::track_height(double t, const Eigen::VectorXd& q, const Eigen::VectorXd
   }
 }
 
+void Run::track_opening(double t, const Eigen::VectorXd& q) {
+  if (ws_.mode.epj != EpjState::open) return;
+  const double opening = epj_phi(m_, q) - m_.epj.phi0;
+  if (!(opening <= r_.epj_max_opening)) {  // NaN before the first
+    r_.epj_max_opening = opening;
+    r_.t_epj_max_opening = t;
+  }
+}
+
 void Run::record_takeoff(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
   h_.airborne = true;
   r_.t_takeoff = t;
@@ -310,6 +320,7 @@ void Run::after_reset(double t, Eigen::VectorXd& q, Eigen::VectorXd& v, bool imp
   rearm_guards(ws_, h_, q);
   if (!h_.airborne && !ws_.mode.on_ground()) record_takeoff(t, q, v);
   track_height(t, q, v);
+  track_opening(t, q);
   if (opt_.trajectory) sample(t, q, v, h_.airborne && rigid(q));
 }
 
@@ -401,6 +412,7 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
       r_.max_constraint_residual = std::max(r_.max_constraint_residual, project_positions(ws_, q, 0.0, 0));
       project_positions(ws_, q, I.proj_tol);
       project_velocities(ws_, q, v);
+      track_opening(t, q);
       if (opt_.trajectory) sample(t, q, v, false);
       bool impact = false;
       for (int g = 0; g < gt.count && !h_.terminal; ++g) {
@@ -418,6 +430,7 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
     // CVODE's root check at the step's end evaluated the guards at (t, q, v).
     if (I.guards_time != t) evaluate_guards(ws_, h_, t, q, v, I.guards.data());
     arm_risen_guards(h_, I.guards.data());
+    track_opening(t, q);
     sample_until(t, true);
     if (watch_drift && t >= next_drift_check && t < t_max) {
       next_drift_check = t + kDriftCheck;
@@ -612,6 +625,7 @@ Result Run::execute() {
   const Energy e = energy(m_, q, v);
   e0_ = e.total();
   r_.energy_stored = e.elastic;
+  if (m_.has_epj()) r_.epj_preload = epj_spring(m_, q, v).tension;
   const Momentum p0 = momentum(m_, q, v);
   com_x0_ = p0.com.x();
   com_y0_ = p0.com.y();

@@ -19,6 +19,11 @@ double no_flip(const Result& r) {
   return std::abs(r.landing_pitch) < M_PI / 2 ? 1.0 : 0.0;
 }
 
+// How long the EPJ stays open once the robot is in the air (relock - take-off), and how long
+// after take-off its opening is widest (> 0: phi passes its maximum in the air), in s.
+double epj_air_time(const Result& r) { return r.t_relock - r.t_takeoff; }
+double epj_widest_after_takeoff(const Result& r) { return r.t_epj_max_opening - r.t_takeoff; }
+
 #define JUMPSIM_FIELD(f) OutputField{#f, OutputKind::number, [](const Result& r) { return static_cast<double>(r.f); }}
 
 }  // namespace
@@ -37,6 +42,11 @@ const std::vector<OutputField>& output_fields() {
       JUMPSIM_FIELD(t_relock),
       JUMPSIM_FIELD(t_apex),
       JUMPSIM_FIELD(t_land),
+      JUMPSIM_FIELD(epj_max_opening),
+      JUMPSIM_FIELD(t_epj_max_opening),
+      JUMPSIM_FIELD(epj_preload),
+      OutputField{"epj_air_time", OutputKind::number, epj_air_time},
+      OutputField{"epj_widest_after_takeoff", OutputKind::number, epj_widest_after_takeoff},
       JUMPSIM_FIELD(angular_momentum_takeoff),
       JUMPSIM_FIELD(energy_stored),
       JUMPSIM_FIELD(energy_kinetic_takeoff),

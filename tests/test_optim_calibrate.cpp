@@ -142,7 +142,7 @@ TEST(Calibrate, LeastSquaresRecoversKnownParametersWithABoundActive) {
   EXPECT_NEAR(fitted.omega_final, on.omega_final, 1e-4);
   // The steps are stated: relative_step x each bound width.
   EXPECT_EQ(j["jacobian"]["differences"], "central");
-  EXPECT_DOUBLE_EQ(j["jacobian"]["steps"]["k"].get<double>(), 1e-6 * 0.25 * k0());
+  EXPECT_NEAR(j["jacobian"]["steps"]["k"].get<double>(), 1e-6 * (1.15 * k0() - 0.9 * k0()), 1e-15 * k0());
   // The history names every evaluation's role, and counts them all.
   const std::string history = slurp(dir.file("history.csv"));
   EXPECT_EQ(history.rfind("start,evaluation,role,k,drive,y,", 0), 0u);

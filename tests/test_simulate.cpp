@@ -1133,6 +1133,38 @@ TEST(Simulate, WritingTheTrajectoryChangesNothing) {
   }
 }
 
+TEST(Simulate, TheEpjOpeningOutputsAgreeWithItsTrajectory) {
+  // The widest opening and its time against a trajectory sampled every 20 us (plus the event
+  // rows): the output is taken at the integrator's step ends and events, so it is at least the
+  // sampled maximum less its interpolation error, and within 1e-4 rad of it; its time lies
+  // between release and relock. The preload is the spring's tension while shut, k (CD - L0).
+  const json doc = test::with(test::prototype_document(), "/outputs/trajectory_step", 2e-5);
+  const Model m = model_from(doc);
+  const RunOutput out = run_with_trajectory(m);
+  const Result& r = out.result;
+  ASSERT_TRUE(std::isfinite(r.t_release));
+  double widest = -1, t_widest = kNaN;
+  for (std::size_t i = 0; i < out.trajectory.size(); ++i) {
+    const double t = out.trajectory.t(i);
+    if (t < r.t_release || (std::isfinite(r.t_relock) && t > r.t_relock)) continue;
+    const double opening = out.trajectory.at(i, "phi") - m.epj.phi0;
+    if (opening > widest) widest = opening, t_widest = t;
+  }
+  EXPECT_GT(r.epj_max_opening, 0.0);
+  EXPECT_NEAR(r.epj_max_opening, widest, 1e-4);
+  EXPECT_NEAR(r.t_epj_max_opening, t_widest, 2e-4);
+  EXPECT_GE(r.t_epj_max_opening, r.t_release);
+  if (std::isfinite(r.t_relock)) EXPECT_LE(r.t_epj_max_opening, r.t_relock);
+  const Epj& e = m.epj;
+  const double cd = std::sqrt(e.l_oc * e.l_oc + e.l_od * e.l_od - 2 * e.l_oc * e.l_od * std::cos(e.phi0));
+  EXPECT_NEAR(r.epj_preload, e.stiffness * (cd - e.natural_length), 1e-9 * e.stiffness);
+  EXPECT_NEAR(r.epj_preload, out.trajectory.at(0, "spring_force"), 1e-9);
+  // Without the EPJ's switch ever opening, there is no opening.
+  const Result shut = simulate(model_from(test::with(test::prototype_document(), "/epj/enabled", false)));
+  EXPECT_TRUE(std::isnan(shut.epj_max_opening));
+  EXPECT_TRUE(std::isnan(shut.t_epj_max_opening));
+}
+
 // ---------------------------------------------------------------------------------------------
 // epj.module_origin: O is only the axis. Moving it moves no mass, so the rigid robot (EPJ
 // off) jumps the same whatever the joint position; without module_origin the whole module
