@@ -934,6 +934,18 @@ def calibration_text(cal, model):
     lines.append(f"`jumpsim optimize configs/calibrate_prototype.json`: objective {g(cal.get('objective'), 6)} "
                  f"(sum of weighted squared residuals), {cal.get('evaluations')} evaluations, "
                  f"{cal.get('failed_evaluations')} failed; the fitted model is `{cal.get('model_file') or 'results/calibrate_prototype.model.json'}`.")
+    ident = cal.get("identifiability")
+    if cal.get("solver") == "ceres" and ident:
+        params = ident.get("parameters") or []
+        verdicts = {v: [p.get("name") for p in params if p.get("verdict") == v] for v in ("determined", "partly", "not determined")}
+        lines.append("")
+        lines.append(f"Least squares on Ceres (`{cal.get('algorithm')}`): {cal.get('simulations')} simulations, "
+                     f"{cal.get('ceres_termination')} ({cal.get('ceres_message')}). At the fit the targets determine "
+                     f"{ident.get('rank')} of the {len(params)} parameter directions (the final Jacobian's singular values "
+                     f"above {g(ident.get('rank_tol'), 2)} x the largest, per whole bound width: "
+                     + ", ".join(g(v, 3) for v in ident.get("singular_values") or []) + "). "
+                     f"Determined: {', '.join(verdicts['determined']) or 'none'}; not determined (carried along from the "
+                     f"start): {', '.join(verdicts['not determined']) or 'none'}; the other {len(verdicts['partly'])} partly.")
     lines.append("")
     res = cal.get("residuals") or []
     if res:
