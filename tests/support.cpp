@@ -103,13 +103,14 @@ std::string TempDir::write(const std::string& name, const std::string& text) con
   return file(name);
 }
 
-namespace {
 std::string slurp(const std::string& path) {
   std::ifstream in(path);
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
 }
+
+namespace {
 }  // namespace
 
 CliResult run_cli(const std::vector<std::string>& args) {

@@ -19,6 +19,9 @@ Model model_from(const nlohmann::json& document, const std::string& name = "test
 // its centre; its outline corners are its contacts.
 nlohmann::json box_document();
 
+// A whole file's text ("" if it cannot be read).
+std::string slurp(const std::string& path);
+
 // Writes text to a fresh temporary file and returns its path.
 std::string write_temp(const std::string& text, const std::string& suffix = ".json");
 

@@ -27,6 +27,7 @@ using nlohmann::json;
 using test::CliResult;
 using test::prototype_document;
 using test::run_cli;
+using test::slurp;
 
 constexpr int kUserError = 2;
 
@@ -40,13 +41,6 @@ int joint_named(const json& doc, const std::string& name) {
     if (doc["joints"][i].at("name") == name) return static_cast<int>(i);
   ADD_FAILURE() << "the prototype has no joint '" << name << "'";
   return 0;
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
 }
 
 std::string describe(const CliResult& r) {

@@ -19,14 +19,8 @@ namespace {
 
 using nlohmann::json;
 using test::run_cli;
+using test::slurp;
 using test::TempDir;
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 json prototype_with(const std::vector<Override>& set) {
   json doc = test::prototype_document();

@@ -19,14 +19,8 @@ namespace {
 
 using nlohmann::json;
 using test::run_cli;
+using test::slurp;
 using test::TempDir;
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 // A study next to a copy of the prototype, outputs in the same folder.
 std::string write_study(const TempDir& dir, json optimize, json output = nullptr) {
