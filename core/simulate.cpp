@@ -307,6 +307,8 @@ void Run::record_takeoff(double t, const Eigen::VectorXd& q, const Eigen::Vector
   r_.omega_takeoff_body = v[3 * m_.outputs.body + 2];
   r_.omega_takeoff_leg = v[3 * m_.outputs.leg + 2];
   r_.angular_momentum_takeoff = momentum(m_, q, v).angular;
+  if (ws_.mode.epj == EpjState::open)
+    r_.epj_rate_takeoff = m_.epj.sense * (v[3 * m_.epj.module + 2] - v[3 * m_.epj.body + 2]);
   r_.energy_kinetic_takeoff = energy(m_, q, v).kinetic;
 }
 

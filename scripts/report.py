@@ -593,6 +593,207 @@ def opening_text(facts):
     return "; ".join(parts)
 
 
+def _rows(trajectory_csv):
+    if not os.path.isfile(trajectory_csv):
+        return []
+    with open(trajectory_csv, newline="", encoding="utf-8") as f:
+        return list(csv.DictReader(f))
+
+
+def spring_length(epj, phi):
+    return math.sqrt(epj["l_oc"] ** 2 + epj["l_od"] ** 2 - 2 * epj["l_oc"] * epj["l_od"] * math.cos(phi))
+
+
+def point_c(epj):
+    """C, the spring's end on the module, in the module's frame (its origin is module_origin, or O)."""
+    o = [epj["joint_x"], epj["joint_y"]]
+    origin = epj.get("module_origin") or o
+    sense = -1.0 if epj.get("opens") == "clockwise" else 1.0
+    a = epj["d_angle"] + sense * epj["phi0"]
+    return [o[0] - origin[0] + epj["l_oc"] * math.cos(a), o[1] - origin[1] + epj["l_oc"] * math.sin(a)]
+
+
+def distance_to_polygon(p, poly):
+    """0 inside (or on) the polygon, else the distance to its nearest edge."""
+    inside = False
+    n = len(poly)
+    best = math.inf
+    for i in range(n):
+        a, b = poly[i], poly[(i + 1) % n]
+        if (a[1] > p[1]) != (b[1] > p[1]) and p[0] < a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]):
+            inside = not inside
+        ex, ey = b[0] - a[0], b[1] - a[1]
+        t = max(0.0, min(1.0, ((p[0] - a[0]) * ex + (p[1] - a[1]) * ey) / (ex * ex + ey * ey or 1.0)))
+        best = min(best, math.hypot(p[0] - a[0] - t * ex, p[1] - a[1] - t * ey))
+    return 0.0 if inside else best
+
+
+def aerial_model(model, run, rows):
+    """The paper's aerial model (its Eqs. 1-6) from jumpsim's state at take-off.
+
+    Mechanism A (the rear frame with the leg, rigid once the leg has hit its stop) and B (the body)
+    turn about O, each with its inertia about O at take-off, under the spring's torque M(phi)
+    (Eq. 3). Read as an internal torque it acts on A and B with opposite signs (Eq. 4 prints the
+    same sign, which with Eq. 5's phi = phi(t0) - dtheta_A - dtheta_B means theta_B is counted the
+    other way round), so J_A omega_A + J_B omega_B is conserved in the air, and the switch's
+    impact at phi = phi0 (Eq. 6) leaves omega_end = (J_A omega_A + J_B omega_B) / (J_A + J_B).
+    """
+    epj = model.get("epj") or {}
+    if not rows or not run or not finite(run.get("t_takeoff")):
+        return None
+    t0 = run["t_takeoff"]
+    after = [r for r in rows if abs(float(r["t"]) - t0) <= 1e-12]
+    if not after:
+        return None
+    r0 = after[-1]  # the row after take-off's reset
+    bodies = {b["name"]: b for b in model["bodies"]}
+    body, module = epj["body"], epj["module"]
+    group_a = [b for b in bodies if b != body]
+    th_b = float(r0[f"{body}.theta"])
+    com_b = bodies[body]["com"]
+    rel = [epj["joint_x"] - com_b[0], epj["joint_y"] - com_b[1]]
+    ox = float(r0[f"{body}.x"]) + math.cos(th_b) * rel[0] - math.sin(th_b) * rel[1]
+    oy = float(r0[f"{body}.y"]) + math.sin(th_b) * rel[0] + math.cos(th_b) * rel[1]
+
+    def about_o(names):
+        return sum(float(bodies[n]["inertia"]) + float(bodies[n]["mass"]) *
+                   ((float(r0[f"{n}.x"]) - ox) ** 2 + (float(r0[f"{n}.y"]) - oy) ** 2) for n in names)
+
+    ja, jb = about_o(group_a), about_o([body])
+    wa, wb = float(r0[f"{module}.omega"]), float(r0[f"{body}.omega"])
+    sense = -1.0 if epj.get("opens") == "clockwise" else 1.0
+    phi0, phi = epj["phi0"], float(r0["phi"])
+    k, l0 = epj["stiffness"], epj["natural_length"]
+
+    def torque(ph):  # Eq. 3: the spring's torque, closing (towards phi0) when stretched
+        length = spring_length(epj, ph)
+        return k * (length - l0) * epj["l_oc"] * epj["l_od"] * math.sin(ph) / length
+
+    # dphi/dt = s (w_A - w_B); J_A dw_A/dt = -s M; J_B dw_B/dt = +s M
+    def deriv(state):
+        ph, a, b = state
+        m = torque(ph)
+        return (sense * (a - b), -sense * m / ja, sense * m / jb)
+
+    state, t, dt, t_end = (phi, wa, wb), 0.0, 2e-6, None
+    if phi - phi0 > 1e-12 or sense * (wa - wb) > 0:
+        while t < 1.0:
+            k1 = deriv(state)
+            k2 = deriv(tuple(x + 0.5 * dt * d for x, d in zip(state, k1)))
+            k3 = deriv(tuple(x + 0.5 * dt * d for x, d in zip(state, k2)))
+            k4 = deriv(tuple(x + dt * d for x, d in zip(state, k3)))
+            nxt = tuple(x + dt / 6 * (a + 2 * b + 2 * c + d) for x, a, b, c, d in zip(state, k1, k2, k3, k4))
+            if nxt[0] - phi0 <= 0 and sense * (nxt[1] - nxt[2]) < 0:
+                frac = (state[0] - phi0) / (state[0] - nxt[0]) if state[0] != nxt[0] else 1.0
+                state = tuple(x + frac * (y - x) for x, y in zip(state, nxt))
+                t_end = t + frac * dt
+                break
+            state, t = nxt, t + dt
+    else:
+        t_end = 0.0
+    w_end = (ja * state[1] + jb * state[2]) / (ja + jb)
+    return {"J_A": ja, "J_B": jb, "omega_A0": wa, "omega_B0": wb, "phi0_takeoff": phi, "t_end": t_end,
+            "omega_end": w_end if t_end is not None else None,
+            "jumpsim_omega_final": run.get("omega_final"),
+            "jumpsim_t_relock_after_takeoff": (run["t_relock"] - t0) if finite(run.get("t_relock")) else None}
+
+
+def mechanism_checks(model, run, rows):
+    """The EPJ of the baseline jump against the paper's mechanism (issue 19's checks 1-3 and 5).
+
+    From the jump's trajectory rows (every output step and both rows of every event instant) and its
+    result: whether the spring is in tension whenever the EPJ is open, how far and how long it opens,
+    whether its opening passes a maximum in the air and it relocks while closing, whether a stop on
+    the EPJ is reached, when it is released, and where the spring's end C sits on the module.
+    """
+    epj = model.get("epj") or {}
+    if not epj or not run:
+        return []
+    t_rel, t_to, t_lock = run.get("t_release"), run.get("t_takeoff"), run.get("t_relock")
+    checks = []
+
+    def add(name, requirement, value, holds):
+        checks.append({"name": name, "requirement": requirement, "value": value, "holds": bool(holds)})
+
+    open_rows = [r for r in rows if finite(t_rel) and float(r["t"]) >= t_rel and
+                 (not finite(t_lock) or float(r["t"]) < t_lock) and float(r["phi"]) > epj["phi0"] + 1e-12]
+    forces = [float(r["spring_force"]) for r in open_rows]
+    lengthens = 0 < epj["phi0"] < math.pi and all(0 < float(r["phi"]) < math.pi for r in open_rows)
+    add("tension", "whenever the EPJ is open the spring is longer than its natural length, and opening lengthens it",
+        f"spring force {g(min(forces), 3)} N at least while open" if forces else "never open",
+        bool(forces) and min(forces) > 0 and lengthens)
+    widest = run.get("epj_max_opening")
+    add("widest opening", ">= 5 deg", f"{math.degrees(widest):.2f} deg" if finite(widest) else "never open",
+        finite(widest) and math.degrees(widest) >= 5)
+    air = (t_lock - t_to) if finite(t_lock) and finite(t_to) else None
+    add("open in the air", ">= 10 ms from take-off to relock",
+        f"{1e3 * air:.2f} ms" if air is not None else "no relock", air is not None and air >= 0.010)
+    t_w = run.get("t_epj_max_opening")
+    add("widest in the air", "phi passes its maximum after take-off",
+        f"widest at {1e3 * t_w:.3f} ms, take-off at {1e3 * t_to:.3f} ms" if finite(t_w) and finite(t_to) else "-",
+        finite(t_w) and finite(t_to) and t_w > t_to)
+    closing = None
+    if finite(t_lock):
+        before = [r for r in rows if float(r["t"]) < t_lock - 1e-12]
+        at = [r for r in rows if abs(float(r["t"]) - t_lock) <= 1e-12]
+        if before and at:
+            closing = float(before[-1]["phi"]) > float(at[0]["phi"])
+    add("relocks while closing", "the switch relocks at phi0 with phi falling",
+        "no relock" if closing is None else ("phi falling at the relock" if closing else "phi not falling"), bool(closing))
+    stop_names = {st.get("name") for st in model.get("stops", []) if st.get("joint") == "epj"}
+    hit = [e["name"] for e in run.get("events", []) if e["name"].split(":", 1)[-1] in stop_names]
+    add("no EPJ stop", "no stop on the EPJ is reached", ", ".join(hit) if hit else "none reached", not hit)
+    frac = t_rel / t_to if finite(t_rel) and finite(t_to) and t_to > 0 else None
+    add("release", "near the start of the jump (the paper: the moment the jump begins)",
+        f"at {1e3 * t_rel:.3f} ms, {100 * frac:.0f} % of the stance" if frac is not None else "never released",
+        frac is not None and frac <= 0.2)
+    module = next((b for b in model["bodies"] if b["name"] == epj.get("module")), None)
+    if module and module.get("outline"):
+        pts = module.get("points") or {}
+        poly = [pts[v] if isinstance(v, str) else v for v in module["outline"]]
+        c = point_c(epj)
+        arm = distance_to_polygon(c, poly)
+        add("spring end C on its body", "C on the module's outline, or on a stated arm",
+            "on the outline" if arm == 0 else f"{mm(arm)} outside the outline: an arm of that length", arm == 0)
+    return checks
+
+
+def mechanism_text(checks, aerial, spring):
+    lines = ["The baseline jump's EPJ against the paper's mechanism (generated from `results/run_epj.csv` and "
+             "`run_epj.json`): the paper releases the switch the moment the jump begins, rotates the EPJ open "
+             "during take-off while its spring is stretched, and the spring's tension pulls it shut in the air, "
+             "where the switch relocks at phi = phi0.", ""]
+    lines.append(md_table(["check", "the paper's mechanism", "this prototype", "holds"],
+                          [[c["name"], c["requirement"], c["value"], "yes" if c["holds"] else "**no**"] for c in checks]))
+    lines.append("")
+    held = sum(1 for c in checks if c["holds"])
+    lines.append(f"**{held} of {len(checks)} checks hold.** The spring is preloaded in {spring.get('preload', '?')} "
+                 f"(natural length {mm(spring.get('natural_length'))}, {mm(spring.get('cd_shut'))} shut) and the "
+                 f"EPJ opens {spring.get('opens', '?')}.")
+    if aerial:
+        lines.append("")
+        te, tr = aerial["t_end"], aerial.get("jumpsim_t_relock_after_takeoff")
+        model_says = (f"t_end = {1e3 * te:.3f} ms after take-off, omega_end = {omega_fmt(aerial['omega_end'])}"
+                      if te is not None else "the EPJ does not close within 1 s")
+        jumpsim_says = (f"relock {1e3 * tr:.3f} ms after take-off" if tr is not None else "no relock") + \
+            f", omega_final = {omega_fmt(aerial['jumpsim_omega_final'])}"
+        lines.append("**The paper's own aerial model** (Eqs. 1-6) from jumpsim's state at take-off: mechanism A (rear "
+                     f"frame and leg, J_A = {g(aerial['J_A'], 3)} kg m^2 about O) at {omega_fmt(aerial['omega_A0'])} "
+                     f"and B (the body, J_B = {g(aerial['J_B'], 3)} kg m^2) at {omega_fmt(aerial['omega_B0'])}, "
+                     f"phi = {aerial['phi0_takeoff']:.4f} rad, turned about a fixed O by the spring's torque until phi = "
+                     f"phi0, then the switch's impact conserving J_A omega_A + J_B omega_B: {model_says}; jumpsim: "
+                     f"{jumpsim_says}.")
+        lines.append("")
+        lines.append("Eq. 4 as printed applies M(t) with the same sign to A and B; the spring's torque is internal, so "
+                     "it acts on them with opposite signs (Eq. 5's phi = phi(t0) - dtheta_A - dtheta_B counts theta_B "
+                     "the other way round, which makes the two readings one). Either way J_A omega_A + J_B omega_B is "
+                     "conserved about the fixed O, so the model's omega_end is fixed at take-off. What it leaves out: O "
+                     "itself moves (the pin's force accelerates both parts), the parts' CoMs move relative to the "
+                     "system's, so translation couples to rotation (jumpsim conserves the angular momentum about the "
+                     "moving system CoM, not about O), and the inertias about O change as the parts turn.")
+    return "\n".join(lines)
+
+
 def inertia_rows(model):
     """Each body's inertia against the largest a body of its mass can have within its extent.
 
@@ -720,6 +921,11 @@ def write_md(path, ctx):
     L.append("## Are the inertias realisable?")
     L.append("")
     L.append(inertia_text(ctx["inertias"]))
+    L.append("")
+
+    L.append("## The EPJ's mechanism against the paper's")
+    L.append("")
+    L.append(mechanism_text(ctx["mechanism"], ctx["aerial"], ctx["spring"]))
     L.append("")
 
     # trends
@@ -1074,6 +1280,9 @@ def main(argv=None):
                missing=missing, sweeps=sweeps, zeros=zeros, leg_text=leg, robust_text=robust_text,
                trace_text=trace_text, spring=spring_facts(model), inertias=inertia_rows(model),
                opening=opening_facts(model, runs.get("epj"), res("run_epj.csv")))
+    epj_rows = _rows(res("run_epj.csv"))
+    ctx["mechanism"] = mechanism_checks(model, runs.get("epj"), epj_rows)
+    ctx["aerial"] = aerial_model(model, runs.get("epj"), epj_rows)
     if a.calibration:
         ctx["calibration"] = calibration_text(read_json(a.calibration, missing), model)
 
@@ -1093,6 +1302,8 @@ def main(argv=None):
         "leg": leg_info,
         "inertias": ctx["inertias"],
         "epj_opening": ctx["opening"],
+        "mechanism": ctx["mechanism"],
+        "aerial_model": ctx["aerial"],
         "statuses": {n: s.statuses() for n, s in sweeps.items() if s.ok()},
     }
     with open(a.json, "w", encoding="utf-8") as f:

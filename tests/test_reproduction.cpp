@@ -15,6 +15,7 @@
 // docs/ with the change.
 #include "support.hpp"
 
+#include "core/forces.hpp"
 #include "core/load.hpp"
 #include "core/simulate.hpp"
 #include "optim/roots.hpp"
@@ -86,6 +87,60 @@ TEST(Reproduction, PrototypeInertiasAreRealisable) {
   const json& reported = report().at("inertias");
   ASSERT_EQ(reported.size(), m.bodies.size());
   for (std::size_t i = 0; i < m.bodies.size(); ++i) EXPECT_EQ(reported[i].at("realisable"), true) << m.bodies[i].name;
+}
+
+// Issue 19: the baseline jump's EPJ against the paper's mechanism. The report's verdicts (from the
+// jump's trajectory) must be what a fresh simulation gives (from its result and the model): the
+// spring is in tension whenever the EPJ is open iff it is in tension shut and phi stays in (0, pi),
+// where its length grows with phi; the switch relocks only when phi returns to phi0 from above.
+double distance_outside(const Vec2& p, const std::vector<Vec2>& poly) {
+  bool inside = false;
+  double best = INFINITY;
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const Vec2& a = poly[i];
+    const Vec2& b = poly[(i + 1) % poly.size()];
+    if ((a.y() > p.y()) != (b.y() > p.y()) && p.x() < a.x() + (p.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y())) inside = !inside;
+    const Vec2 e = b - a;
+    const double t = std::clamp((p - a).dot(e) / std::max(e.squaredNorm(), 1e-300), 0.0, 1.0);
+    best = std::min(best, (p - a - t * e).norm());
+  }
+  return inside ? 0.0 : best;
+}
+
+std::map<std::string, bool> mechanism_verdicts(const Model& m, const Result& r) {
+  const Epj& e = m.epj;
+  std::map<std::string, bool> v;
+  const double widest = r.epj_max_opening;
+  v["tension"] = std::isfinite(widest) && r.epj_preload > 0 && e.phi0 > 0 && e.phi0 + widest < M_PI;
+  v["widest opening"] = std::isfinite(widest) && widest * 180 / M_PI >= 5;
+  v["open in the air"] = std::isfinite(r.t_relock) && r.t_relock - r.t_takeoff >= 0.010;
+  v["widest in the air"] = r.t_epj_max_opening > r.t_takeoff;
+  bool relocked = false, stop_hit = false;
+  for (const EventRecord& ev : r.events) {
+    relocked |= ev.name == "epj_relock";
+    for (const JointStop& st : m.stops)
+      if (st.joint == m.epj_joint && ev.name == "stop:" + st.name) stop_hit = true;
+  }
+  v["relocks while closing"] = relocked;
+  v["no EPJ stop"] = !stop_hit;
+  v["release"] = std::isfinite(r.t_release) && r.t_release <= 0.2 * r.t_takeoff;
+  const Body& module = m.bodies[e.module];
+  v["spring end C on its body"] = distance_outside(epj_point_c(m) + module.com, module.outline) == 0;
+  return v;
+}
+
+TEST(Reproduction, TheMechanismChecksAreWhatTheJumpGives) {
+  const Model m = load_model(test::prototype_document(), "prototype.json");
+  const Result r = simulate(m);
+  ASSERT_EQ(r.status, Status::ok) << r.message;
+  const std::map<std::string, bool> fresh = mechanism_verdicts(m, r);
+  const json& reported = report().at("mechanism");
+  ASSERT_EQ(reported.size(), fresh.size());
+  for (const json& c : reported) {
+    const std::string name = c.at("name");
+    ASSERT_TRUE(fresh.count(name)) << name;
+    EXPECT_EQ(c.at("holds").get<bool>(), fresh.at(name)) << name << ": the report has " << c.at("value").get<std::string>() << kRerun;
+  }
 }
 
 // Rows 1-8: one jump with and one without the EPJ.

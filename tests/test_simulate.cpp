@@ -1159,10 +1159,19 @@ TEST(Simulate, TheEpjOpeningOutputsAgreeWithItsTrajectory) {
   const double cd = std::sqrt(e.l_oc * e.l_oc + e.l_od * e.l_od - 2 * e.l_oc * e.l_od * std::cos(e.phi0));
   EXPECT_NEAR(r.epj_preload, e.stiffness * (cd - e.natural_length), 1e-9 * e.stiffness);
   EXPECT_NEAR(r.epj_preload, out.trajectory.at(0, "spring_force"), 1e-9);
+  // The opening rate at take-off (the prototype is open then): sense x (module - body) rates on
+  // the row after take-off's reset.
+  ASSERT_TRUE(std::isfinite(r.epj_rate_takeoff));
+  std::size_t after = 0;
+  for (std::size_t i = 0; i < out.trajectory.size(); ++i)
+    if (out.trajectory.t(i) == r.t_takeoff) after = i;
+  const std::string module = m.bodies[m.epj.module].name, body = m.bodies[m.epj.body].name;
+  EXPECT_NEAR(r.epj_rate_takeoff, e.sense * (out.trajectory.at(after, module + ".omega") - out.trajectory.at(after, body + ".omega")), 1e-9);
   // Without the EPJ's switch ever opening, there is no opening.
   const Result shut = simulate(model_from(test::with(test::prototype_document(), "/epj/enabled", false)));
   EXPECT_TRUE(std::isnan(shut.epj_max_opening));
   EXPECT_TRUE(std::isnan(shut.t_epj_max_opening));
+  EXPECT_TRUE(std::isnan(shut.epj_rate_takeoff));
 }
 
 // ---------------------------------------------------------------------------------------------
