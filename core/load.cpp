@@ -598,10 +598,12 @@ class ModelBuilder {
     s.atol_velocity = r.positive("atol_velocity", s.atol_velocity);
     s.t_max = r.positive("t_max", s.t_max);
     s.max_step = r.non_negative("max_step", s.max_step);
-    const double max_steps = r.positive("max_steps", static_cast<double>(s.max_steps));
-    if (max_steps != std::floor(max_steps) || max_steps > 1e12)  // the cast to long must be exact
-      r.fail("max_steps", "must be a whole number of steps up to 1e12, got " + json(max_steps).dump());
-    s.max_steps = static_cast<long>(max_steps);
+    for (auto [key, value] : {std::pair<const char*, long*>{"max_steps", &s.max_steps}, {"max_total_steps", &s.max_total_steps}}) {
+      const double n = r.positive(key, static_cast<double>(*value));
+      if (n != std::floor(n) || n > 1e12)  // the cast to long must be exact
+        r.fail(key, "must be a whole number of steps up to 1e12, got " + json(n).dump());
+      *value = static_cast<long>(n);
+    }
     s.projection_tol = r.positive("projection_tol", s.projection_tol);
     s.nonlinear_convergence_coefficient =
         r.positive("nonlinear_convergence_coefficient", s.nonlinear_convergence_coefficient);

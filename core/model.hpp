@@ -156,7 +156,11 @@ struct SolverSettings {
   double nonlinear_convergence_coefficient = 1.0;
   double t_max = 2.0;            // s, simulated time limit
   double max_step = 0.0;         // s, 0 = no limit
-  long max_steps = 200000;       // CVODE steps in one phase
+  long max_steps = 200000;       // integrator steps in one phase (counted by jumpsim)
+  // Integrator steps and events of the whole run: a bound on the work of one point, so that no
+  // model (a geometry that makes the steps creep, a contact that chatters) can stall a sweep.
+  // Either limit ends the run with status timeout.
+  long max_total_steps = 2000000;
   double projection_tol = 1e-12; // m, position constraint residual after projection
 };
 

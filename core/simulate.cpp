@@ -259,6 +259,7 @@ class Run {
   Result r_;
   double e0_ = 0, com_y0_ = 0, com_x0_ = 0, pitch0_ = 0, max_com_y_ = -1e300;
   double next_sample_ = 0;
+  long total_steps_ = 0;  // integrator steps of the whole run (SolverSettings::max_total_steps)
   Eigen::VectorXd q_sample_, v_sample_;  // interpolated states for the trajectory
 };
 
@@ -353,11 +354,32 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
   double next_drift_check = t + kDriftCheck;
   // One step at a time (CV_ONE_STEP): at every step's end the disarmed guards are armed, the
   // trajectory is sampled up to it (interpolated, as CV_NORMAL would) and the drift checked.
+  long phase_steps = 0;
   for (;;) {
     double t_reached = t;
     const int flag = CVode(I.mem, t_max, I.y, &t_reached, CV_ONE_STEP);
     long steps = 0, nfe = 0;
     CVodeGetNumSteps(I.mem, &steps);
+    // Each CV_ONE_STEP call is one step (or a root inside it): the step limits count them here,
+    // since CVODE's own (CVodeSetMaxNumSteps) only applies within one call.
+    ++phase_steps;
+    ++total_steps_;
+    if (flag >= 0 && (phase_steps > m_.solver.max_steps || total_steps_ > m_.solver.max_total_steps)) {
+      CVodeGetNumRhsEvals(I.mem, &nfe);
+      r_.steps += steps;
+      r_.rhs_evaluations += nfe;
+      h_.terminal = true;
+      h_.status = Status::timeout;
+      h_.message = phase_steps > m_.solver.max_steps
+                       ? "more than solver.max_steps = " + std::to_string(m_.solver.max_steps) + " steps in one phase, at t = " + format_number(t_reached) + " s"
+                       : "more than solver.max_total_steps = " + std::to_string(m_.solver.max_total_steps) + " steps in the run, at t = " +
+                             format_number(t_reached) + " s";
+      t = t_reached;
+      q = Eigen::Map<const Eigen::VectorXd>(y, ws_.n);
+      v = Eigen::Map<const Eigen::VectorXd>(y + ws_.n, ws_.n);
+      r_.energy_dissipated = y[2 * ws_.n];
+      return false;
+    }
     if (flag < 0) {
       h_.terminal = true;
       h_.status = Status::solver_failure;

@@ -1133,6 +1133,28 @@ TEST(Simulate, WritingTheTrajectoryChangesNothing) {
   }
 }
 
+TEST(Simulate, TheStepLimitsEndARunAsATimeout) {
+  // max_steps counts the steps of one phase (each CV_ONE_STEP call is one), max_total_steps
+  // those of the run: either ends it as a timeout, with a message naming the limit.
+  const Result one = simulate(model_from(test::with(test::prototype_document(), "/solver/max_steps", 1)));
+  EXPECT_EQ(one.status, Status::timeout);
+  EXPECT_NE(one.message.find("more than solver.max_steps = 1 steps in one phase"), std::string::npos) << one.message;
+  EXPECT_LE(one.steps, 2);
+  const Result plain = simulate(model_from(test::prototype_document()));
+  ASSERT_EQ(plain.status, Status::ok);
+  const Result total = simulate(model_from(test::with(test::prototype_document(), "/solver/max_total_steps", plain.steps / 2)));
+  EXPECT_EQ(total.status, Status::timeout);
+  EXPECT_NE(total.message.find("solver.max_total_steps"), std::string::npos) << total.message;
+  // A geometry that makes CVODE creep (an OD of 1e12 m: steps of ~1e-19 s) ends at the limit
+  // instead of running for ever.
+  const Result creep = simulate(model_from(test::with(test::prototype_document(), "/epj/l_od", 1e12)));
+  EXPECT_EQ(creep.status, Status::timeout);
+  EXPECT_LE(creep.steps, 200000 + plain.steps);  // the limit in the creeping phase, the phases before it
+  // The limits are read and checked like every solver key.
+  EXPECT_THROW(model_from(test::with(test::prototype_document(), "/solver/max_total_steps", 2.5)), InputError);
+  EXPECT_THROW(model_from(test::with(test::prototype_document(), "/solver/max_total_steps", 0)), InputError);
+}
+
 TEST(Simulate, TheEpjOpeningOutputsAgreeWithItsTrajectory) {
   // The widest opening and its time against a trajectory sampled every 20 us (plus the event
   // rows): the output is taken at the integrator's step ends and events, so it is at least the
