@@ -9,6 +9,7 @@
 #include "optim/report.hpp"
 #include "optim/study.hpp"
 #include "sweep/engine.hpp"
+#include "sweep/files.hpp"
 #include "sweep/interrupt.hpp"
 #include "sweep/merge.hpp"
 #include "sweep/study.hpp"
@@ -16,12 +17,15 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cerrno>
 #include <charconv>
+#include <cstring>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -53,22 +57,31 @@ std::vector<jumpsim::Override> parse_overrides(const std::vector<std::string>& s
   return out;
 }
 
+// Standard output, flushed: a full disk or a closed pipe is an error with its reason, not a
+// silent exit 0.
+void flush_stdout() {
+  errno = 0;
+  std::cout.flush();
+  if (!std::cout) throw jumpsim::InputError("standard output", "", std::string("cannot write: ") + std::strerror(errno ? errno : EIO));
+}
+
 int run_command(const std::string& model_path, const std::vector<std::string>& sets, bool json, const std::string& trajectory) {
   const jumpsim::Model model = jumpsim::load_model_file(model_path, parse_overrides(sets, model_path));
-  std::ofstream traj_file;
+  std::ostringstream traj_text;
   std::unique_ptr<jumpsim::TrajectoryWriter> writer;
   jumpsim::SimulationOptions options;
   if (!trajectory.empty()) {
-    traj_file.open(trajectory);
-    if (!traj_file) throw jumpsim::InputError(trajectory, "", "cannot write trajectory file");
-    writer = std::make_unique<jumpsim::TrajectoryWriter>(traj_file, model);
+    jumpsim::sweep::refuse_input_as_output(trajectory, {{"model", model_path}});
+    writer = std::make_unique<jumpsim::TrajectoryWriter>(traj_text, model);
     options.trajectory = writer.get();
   }
   const jumpsim::Result r = jumpsim::simulate(model, options);
+  if (!trajectory.empty()) jumpsim::sweep::write_whole_file(trajectory, traj_text.str());
   if (json)
     std::cout << jumpsim::result_to_json(model, r).dump(2) << "\n";
   else
     jumpsim::print_summary(std::cout, model, r);
+  flush_stdout();
   return 0;
 }
 
@@ -134,7 +147,12 @@ int optimize_command(const OptimizeArgs& a, bool threads_given) {
   namespace op = jumpsim::optim;
   if (threads_given && a.threads < 1) throw UsageError("jumpsim optimize: --threads: must be at least 1, got " + std::to_string(a.threads));
   const op::OptimizeStudy study = op::load_optimize_study(a.study);
-  if (!a.out.empty()) jumpsim::sweep::prepare_output(a.out, "");
+  if (!a.out.empty()) {
+    jumpsim::sweep::prepare_output(a.out, "");
+    jumpsim::sweep::refuse_input_as_output(a.out, {{"study", study.file}, {"model", study.model_path}});
+  }
+  for (const std::string& written : {study.csv, study.fitted_model})
+    if (!written.empty()) jumpsim::sweep::refuse_input_as_output(written, {{"study", study.file}, {"model", study.model_path}});
   op::RunSettings settings;
   settings.threads = a.threads;
   // minimize / maximize / calibrate stop at the first SIGINT or SIGTERM and still write their
@@ -148,8 +166,12 @@ int optimize_command(const OptimizeArgs& a, bool threads_given) {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   result["wall_time_s"] = wall;
   const std::string text = result.dump(2) + "\n";
-  if (a.out.empty()) std::cout << text;
-  else op::write_file(a.out, text);
+  if (a.out.empty()) {
+    std::cout << text;
+    flush_stdout();
+  } else {
+    op::write_file(a.out, text);
+  }
   char figures[200];
   std::snprintf(figures, sizeof figures, "%ld simulations in %.2f s", result.value("simulations", 0L), wall);
   std::string summary = figures;

@@ -3,12 +3,9 @@
 #include "core/load.hpp"
 #include "core/outputs.hpp"
 #include "sweep/csv.hpp"
+#include "sweep/files.hpp"
 
 #include <algorithm>
-#include <cerrno>
-#include <cstdio>
-#include <cstring>
-#include <fstream>
 
 namespace jumpsim::optim {
 
@@ -77,17 +74,7 @@ std::string csv_line(const std::vector<std::string>& fields) {
   return out + "\n";
 }
 
-void write_file(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw InputError(path, "", std::string("cannot write: ") + std::strerror(errno));
-    out << text;
-    out.flush();
-    if (!out) throw InputError(path, "", std::string("cannot write: ") + std::strerror(errno));
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw InputError(path, "", std::string("cannot write: ") + std::strerror(errno));
-}
+void write_file(const std::string& path, const std::string& text) { sweep::write_whole_file(path, text); }
 
 std::string history_csv(const SearchSpec& s, const std::vector<std::string>& output_columns, const std::vector<Record>& history,
                         const std::string& objective_column) {

@@ -25,7 +25,8 @@ nlohmann::json starts_json(const SearchSpec& s, const MinimizeReport& r, double 
 // The CSV lines of a table; fields quoted as the sweep quotes them.
 std::string csv_line(const std::vector<std::string>& fields);
 
-// Writes a whole file (through a temporary renamed over it); an InputError if it cannot.
+// Writes a whole file (sweep::write_whole_file: locked, atomically where the file is regular);
+// an InputError with the reason if it cannot.
 void write_file(const std::string& path, const std::string& text);
 
 // The history of a search: start, evaluation, the role of each evaluation (least squares only:

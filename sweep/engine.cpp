@@ -3,6 +3,7 @@
 #include "core/load.hpp"
 #include "core/simulate.hpp"
 #include "csv.hpp"
+#include "files.hpp"
 #include "manifest.hpp"
 #include "progress.hpp"
 #include "study.hpp"
@@ -17,6 +18,7 @@
 #include <condition_variable>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <mutex>
 #include <optional>
@@ -63,56 +65,40 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-// The CSV file: rows are buffered and handed to the OS every flush_rows rows or flush_seconds
-// seconds, whichever comes first, so a killed run loses at most that much.
+// The CSV file, written through the descriptor that holds its lock: rows are buffered and
+// handed to the OS every flush_rows rows or flush_seconds seconds, whichever comes first, so a
+// killed run loses at most that much. A regular file is emptied to its header (fresh) or cut
+// after its last complete row; a device or FIFO is only written.
 class CsvWriter {
  public:
-  CsvWriter(const std::string& path, bool fresh, std::uint64_t keep_bytes, const std::string& header, std::uint64_t flush_rows,
-            double flush_seconds)
-      : path_(path), flush_rows_(flush_rows), flush_seconds_(flush_seconds), last_flush_(Clock::now()) {
-    fd_ = open(path.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC | (fresh ? O_TRUNC : 0), 0644);
-    if (fd_ < 0) fail("cannot open");
+  CsvWriter(const std::string& path, int fd, bool regular, bool fresh, std::uint64_t keep_bytes, const std::string& header,
+            std::uint64_t flush_rows, double flush_seconds)
+      : path_(path), fd_(fd), flush_rows_(flush_rows), flush_seconds_(flush_seconds), last_flush_(Clock::now()) {
     if (fresh) {
+      if (regular && ftruncate(fd_, 0) != 0) fail("cannot empty");
       buffer_ = header;
       flush();
     } else if (ftruncate(fd_, static_cast<off_t>(keep_bytes)) != 0 || lseek(fd_, 0, SEEK_END) < 0) {
       fail("cannot cut the torn last line");
     }
   }
-  ~CsvWriter() {
-    if (fd_ >= 0) close(fd_);
-  }
-  CsvWriter(const CsvWriter&) = delete;
-  CsvWriter& operator=(const CsvWriter&) = delete;
 
   void append(std::string_view row) {
     buffer_ += row;
     if (++rows_ >= flush_rows_ || seconds_since(last_flush_) >= flush_seconds_) flush();
   }
   void flush() {
-    std::size_t done = 0;
-    while (done < buffer_.size()) {
-      const ssize_t n = write(fd_, buffer_.data() + done, buffer_.size() - done);
-      if (n < 0 && errno == EINTR) continue;
-      if (n <= 0) fail("cannot write");
-      done += static_cast<std::size_t>(n);
-    }
+    if (!write_all(fd_, buffer_)) fail("cannot write");
     buffer_.clear();
     rows_ = 0;
     last_flush_ = Clock::now();
-  }
-  void finish() {
-    flush();
-    const int fd = fd_;
-    fd_ = -1;
-    if (close(fd) != 0) fail("cannot write");
   }
 
  private:
   [[noreturn]] void fail(const char* what) { throw InputError(path_, "", std::string(what) + ": " + std::strerror(errno)); }
 
   std::string path_;
-  int fd_ = -1;
+  int fd_;
   std::string buffer_;
   std::uint64_t rows_ = 0, flush_rows_;
   double flush_seconds_;
@@ -218,6 +204,17 @@ class PointEvaluator {
   const OutputField* no_flip_;
 };
 
+// Whether the file is empty or holds only a prefix of the header line (with its newline).
+bool holds_no_rows(const std::string& path, const std::string& header) {
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (ec || size > header.size()) return false;
+  std::ifstream in(path, std::ios::binary);
+  std::string text(static_cast<std::size_t>(size), '\0');
+  in.read(text.data(), static_cast<std::streamsize>(size));
+  return in && header.compare(0, text.size(), text) == 0;
+}
+
 // Checks an existing manifest and CSV for --resume; fills in where to carry on.
 struct ResumePoint {
   bool fresh = true;            // no usable CSV: write it from the header
@@ -232,7 +229,9 @@ ResumePoint find_resume_point(const Study& study, const RunOptions& opt, const s
   std::error_code ec;
   const bool have_manifest = fs::exists(mpath, ec), have_csv = fs::exists(opt.csv, ec);
   if (!have_manifest) {
-    if (have_csv)
+    // A CSV that holds no more than (a part of) its header holds no results: a run killed in
+    // its first milliseconds, or the file this run has just created and locked.
+    if (have_csv && !holds_no_rows(opt.csv, header))
       throw InputError(mpath, "", "missing, so nothing says that " + opt.csv + " belongs to this study; run without --resume to start over");
     return rp;  // nothing to resume: a fresh start
   }
@@ -267,6 +266,13 @@ RunReport run_study(const Study& study, const RunOptions& opt) {
   const std::string header = header_line(study);
   const std::string mpath = manifest_path(opt.csv);
   prepare_output(opt.csv, opt.csv_from_study ? study.file : "");
+  const Inputs inputs{{"study", study.file}, {"model", study.model_path}};
+  refuse_input_as_output(opt.csv, inputs);
+  // A device or FIFO (--out /dev/null) is written, but has no manifest and cannot be resumed.
+  const bool regular = replaceable(opt.csv);
+  if (regular) refuse_input_as_output(mpath, inputs);
+  else if (opt.resume) throw InputError(opt.csv, "", "is not a regular file, so there is nothing to resume");
+  LockedFile csv_file(opt.csv);  // before anything reads it: a second writer is refused here
 
   RunReport report;
   report.points = points;
@@ -303,8 +309,8 @@ RunReport run_study(const Study& study, const RunOptions& opt) {
   // The CSV first (emptied to its header, or cut after its last complete row), then the
   // manifest, both before the first row: a crash in between leaves a CSV that --resume
   // refuses (an old manifest's hash, or none) rather than old rows under a new manifest.
-  CsvWriter writer(opt.csv, rp.fresh, rp.keep_bytes, header, opt.flush_rows, opt.flush_seconds);
-  write_manifest(mpath, man);
+  CsvWriter writer(opt.csv, csv_file.fd(), regular, rp.fresh, rp.keep_bytes, header, opt.flush_rows, opt.flush_seconds);
+  if (regular) write_manifest(mpath, man);
   Tally tally = rp.tally;
   Progress progress(points, rp.rows, !opt.quiet);
   ReorderWindow window(static_cast<std::size_t>(opt.window_per_thread) * static_cast<std::size_t>(report.threads), rp.rows);
@@ -324,22 +330,26 @@ RunReport run_study(const Study& study, const RunOptions& opt) {
     progress.update(tally.rows());
   };
 
-  const auto first = static_cast<std::int64_t>(rp.rows), last = static_cast<std::int64_t>(points);
+  // The points are handed out one at a time from a shared counter (dynamic scheduling without
+  // OpenMP's worksharing loop, which cannot stop early): an interrupt stops the hand-out at
+  // once, whatever the count. A point's result depends only on its index, not on its thread.
+  const auto last = static_cast<std::uint64_t>(points);
+  std::atomic<std::uint64_t> next{rp.rows};
 #pragma omp parallel num_threads(report.threads)
   {
     PointEvaluator evaluator(study, opt.simulate);
     Row row;
-#pragma omp for schedule(dynamic)
-    for (std::int64_t k = first; k < last; ++k) {
-      if (stopping()) continue;  // OpenMP cannot break out of a worksharing loop; the rest runs empty
-      evaluator.evaluate(opt.shard.global(static_cast<std::uint64_t>(k)), row);
-      window.deliver(static_cast<std::uint64_t>(k), row, sink, stopping);
+    while (!stopping()) {
+      const std::uint64_t k = next.fetch_add(1, std::memory_order_relaxed);
+      if (k >= last) break;
+      evaluator.evaluate(opt.shard.global(k), row);
+      window.deliver(k, row, sink, stopping);
     }
   }
 
   if (!io_failed) {
     try {
-      writer.finish();
+      writer.flush();
     } catch (const InputError& e) {
       io_error.emplace(e);
       io_failed = true;
@@ -361,8 +371,15 @@ RunReport run_study(const Study& study, const RunOptions& opt) {
   man.tally = tally;
   man.completed = report.completed;
   man.interrupted = !report.completed && opt.stop && opt.stop->load();
-  write_manifest(mpath, man);
-  if (io_error) throw *io_error;
+  if (io_error) {  // the CSV's own error is the one to report; the manifest says incomplete if it can
+    if (regular) try {
+        write_manifest(mpath, man);
+      } catch (const InputError&) {
+      }
+    throw *io_error;
+  }
+  csv_file.close_checked();
+  if (regular) write_manifest(mpath, man);
   return report;
 }
 

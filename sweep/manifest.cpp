@@ -1,5 +1,7 @@
 #include "manifest.hpp"
 
+#include "files.hpp"
+
 #include "core/load.hpp"
 #include "core/outputs.hpp"
 #include "study.hpp"
@@ -54,17 +56,7 @@ json manifest_json(const Manifest& m) {
   };
 }
 
-void write_manifest(const std::string& path, const Manifest& m) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << manifest_json(m).dump(2) << "\n";
-    out.flush();
-    if (!out) throw InputError(path, "", std::string("cannot write the manifest: ") + std::strerror(errno));
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0)
-    throw InputError(path, "", std::string("cannot write the manifest: ") + std::strerror(errno));
-}
+void write_manifest(const std::string& path, const Manifest& m) { write_whole_file(path, manifest_json(m).dump(2) + "\n"); }
 
 ManifestInfo read_manifest(const std::string& path) {
   ManifestInfo info;

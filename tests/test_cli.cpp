@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -247,7 +249,9 @@ TEST(Cli, BadCommandLineExits2WithOneLine) {
 
 TEST(Cli, TrajectoryFileThatCannotBeWritten) {
   const std::string path = "/nonexistent/jumpsim/trajectory.csv";
-  EXPECT_TRUE(user_error(run_cli({"run", prototype_path(), "--trajectory", path}), path, "", "cannot write"));
+  // Its folder is not created (nothing is made outside what the user named), and the reason is given.
+  EXPECT_TRUE(user_error(run_cli({"run", prototype_path(), "--trajectory", path}), path, "", "cannot open for writing: No such file or directory"));
+  EXPECT_FALSE(std::filesystem::exists("/nonexistent/jumpsim"));
 }
 
 // --- Models that are right. -------------------------------------------------------------
