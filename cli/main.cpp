@@ -17,6 +17,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cstring>
@@ -27,6 +28,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace {
@@ -85,6 +87,17 @@ int run_command(const std::string& model_path, const std::vector<std::string>& s
   return 0;
 }
 
+// --threads: at least 1, and at most 8 per core of this machine (more only queue for the cores:
+// 5000 threads took 22.5 s for 102 points on 2 cores, and each costs a stack).
+void check_threads(const char* command, int threads) {
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const std::string prefix = std::string("jumpsim ") + command + ": --threads: ";
+  if (threads < 1) throw UsageError(prefix + "must be at least 1, got " + std::to_string(threads));
+  if (threads > 8 * cores)
+    throw UsageError(prefix + "must be at most " + std::to_string(8 * cores) + " (8 per core of this machine's " + std::to_string(cores) +
+                     "), got " + std::to_string(threads));
+}
+
 // "I/N" with 0 <= I < N.
 jumpsim::sweep::Shard parse_shard(const std::string& text) {
   jumpsim::sweep::Shard s;
@@ -107,7 +120,7 @@ struct SweepArgs {
 
 int sweep_command(const SweepArgs& a, bool threads_given) {
   namespace sw = jumpsim::sweep;
-  if (threads_given && a.threads < 1) throw UsageError("jumpsim sweep: --threads: must be at least 1, got " + std::to_string(a.threads));
+  if (threads_given) check_threads("sweep", a.threads);
   const sw::Study study = sw::load_study(a.study);
   sw::RunOptions opt;
   if (!a.shard.empty()) opt.shard = parse_shard(a.shard);
@@ -145,7 +158,7 @@ struct OptimizeArgs {
 // The result JSON goes to stdout, or to --out; a one-line summary to stderr.
 int optimize_command(const OptimizeArgs& a, bool threads_given) {
   namespace op = jumpsim::optim;
-  if (threads_given && a.threads < 1) throw UsageError("jumpsim optimize: --threads: must be at least 1, got " + std::to_string(a.threads));
+  if (threads_given) check_threads("optimize", a.threads);
   const op::OptimizeStudy study = op::load_optimize_study(a.study);
   if (!a.out.empty()) {
     jumpsim::sweep::prepare_output(a.out, "");

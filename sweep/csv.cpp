@@ -123,8 +123,11 @@ bool LineReader::next(std::string& line, bool& complete) {
   return true;
 }
 
-ExistingCsv scan_csv(const std::string& path, const std::string& header, const Shard& shard, std::uint64_t shard_points) {
+ExistingCsv scan_csv(const std::string& path, const std::string& header, const Shard& shard, std::uint64_t shard_points,
+                     const Study* study) {
   ExistingCsv e;
+  std::vector<double> axis_values(study ? study->axes.size() : 0);
+  std::string expected;
   LineReader in(path);
   std::string line;
   bool complete = false;
@@ -152,6 +155,17 @@ ExistingCsv scan_csv(const std::string& path, const std::string& header, const S
     if (row.index != shard.global(e.rows))
       throw InputError(path, "", "line " + std::to_string(line_number) + " has index " + std::to_string(row.index) + ", expected " +
                                      std::to_string(shard.global(e.rows)));
+    if (study) {  // a kept row must be the point its index names: an edited axis value is caught
+      study->points.values(row.index, axis_values.data());
+      for (std::size_t a = 0; a < axis_values.size(); ++a) {
+        expected.clear();
+        append_value(expected, axis_values[a], study->axes[a].boolean);
+        if (fields[1 + a] != expected)
+          throw InputError(path, "", "line " + std::to_string(line_number) + " (index " + std::to_string(row.index) + ") has " +
+                                         study->axes[a].name + " = " + fields[1 + a] + ", but that point's is " + expected +
+                                         "; the file was edited or is another study's");
+      }
+    }
     e.tally.add(row.status, row.no_flip);
     ++e.rows;
     e.complete_bytes = in.complete_bytes();

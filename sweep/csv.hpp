@@ -73,6 +73,8 @@ struct ExistingCsv {
   bool torn = false;
   Tally tally;
 };
-ExistingCsv scan_csv(const std::string& path, const std::string& header, const Shard& shard, std::uint64_t shard_points);
+// With `study`, every row's axis values must be those of the point its index names.
+ExistingCsv scan_csv(const std::string& path, const std::string& header, const Shard& shard, std::uint64_t shard_points,
+                     const Study* study = nullptr);
 
 }  // namespace jumpsim::sweep

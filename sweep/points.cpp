@@ -52,8 +52,15 @@ double Axis::value(std::uint64_t k) const {
   const double t = n > 1 ? static_cast<double>(k) / static_cast<double>(n - 1) : 0.0;
   switch (kind) {
     case Kind::values: return values[k];
-    case Kind::linspace: return k + 1 == n && n > 1 ? b : a + (b - a) * t;  // both ends exact
-    case Kind::logspace: return k + 1 == n && n > 1 ? b : a * std::pow(b / a, t);
+    // Both ends exact. Where b - a or b / a overflows (bounds near +-1.8e308, a ratio beyond it)
+    // the same values are blended instead, which cannot overflow.
+    case Kind::linspace:
+      if (k + 1 == n && n > 1) return b;
+      return std::isfinite(b - a) ? a + (b - a) * t : a * (1 - t) + b * t;
+    case Kind::logspace:
+      if (k + 1 == n && n > 1) return b;
+      if (k == 0) return a;
+      return std::isfinite(b / a) ? a * std::pow(b / a, t) : std::exp(std::log(a) * (1 - t) + std::log(b) * t);
     case Kind::range: return a + static_cast<double>(k) * step;
     case Kind::uniform:
     case Kind::normal: break;

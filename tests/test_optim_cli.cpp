@@ -229,6 +229,9 @@ TEST(OptimCli, BadStudiesExitTwoWithOneLine) {
   const auto threads = run_cli({"optimize", study, "--threads", "0"});
   EXPECT_EQ(threads.exit_code, 2);
   EXPECT_NE(threads.err.find("--threads: must be at least 1"), std::string::npos);
+  const auto many = run_cli({"optimize", study, "--threads", "5000"});
+  EXPECT_EQ(many.exit_code, 2);
+  EXPECT_NE(many.err.find("--threads: must be at most"), std::string::npos) << many.err;
   const auto missing = run_cli({"optimize", dir.file("nope.json")});
   EXPECT_EQ(missing.exit_code, 2);
   EXPECT_EQ(std::count(missing.err.begin(), missing.err.end(), '\n'), 1);

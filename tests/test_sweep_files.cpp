@@ -186,6 +186,23 @@ TEST(Files, AHeaderOnlyCsvWithoutAManifestIsNothingToResume) {
   EXPECT_NE(r.err.find("missing, so nothing says"), std::string::npos) << r.err;
 }
 
+TEST(Files, ResumeChecksEveryKeptRowsAxisValues) {
+  TempDir dir;
+  const std::string study = small_study(dir);
+  const std::string csv = dir.file("out.csv");
+  ASSERT_EQ(run_cli({"sweep", study, "--out", csv, "--quiet"}).exit_code, 0);
+  std::string text = slurp(csv);
+  const std::size_t row2 = text.find("\n1,") + 3;  // index 1's k
+  const std::size_t comma = text.find(',', row2);
+  const std::string k = text.substr(row2, comma - row2);
+  text.replace(row2, comma - row2, "777");
+  dir.write("out.csv", text);
+  const auto r = run_cli({"sweep", study, "--out", csv, "--resume", "--quiet"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("(index 1) has k = 777, but that point's is " + k), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(csv), text);  // refused before anything was written
+}
+
 TEST(Files, AnInterruptEndsA10To12PointSweepWithinASecond) {
   TempDir dir;
   dir.write("prototype.json", slurp(prototype_path()));

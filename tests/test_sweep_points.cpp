@@ -119,6 +119,21 @@ TEST(SweepPoints, LogspaceIsGeometricBetweenItsEnds) {
   EXPECT_EQ(a.value(4), 10000.0);
 }
 
+TEST(SweepPoints, EndsNearTheLargestDoubleGiveFiniteValues) {
+  // b - a and b / a overflow: the values are still the evenly (geometrically) spaced ones.
+  const Axis l = linspace(-1e308, 1e308, 3);
+  EXPECT_EQ(l.value(0), -1e308);
+  EXPECT_EQ(l.value(1), 0.0);
+  EXPECT_EQ(l.value(2), 1e308);
+  Axis g = linspace(1e-308, 1e308, 3);
+  g.kind = Axis::Kind::logspace;
+  EXPECT_EQ(g.value(0), 1e-308);
+  EXPECT_NEAR(g.value(1), 1.0, 1e-12);
+  EXPECT_EQ(g.value(2), 1e308);
+  const Axis five = linspace(-1.5e308, 1.7e308, 5);
+  for (std::uint64_t k = 0; k < 5; ++k) EXPECT_TRUE(std::isfinite(five.value(k))) << k;
+}
+
 TEST(SweepPoints, RangeIncludesTheLastValueOnTheStep) {
   EXPECT_EQ(range_count(0.02, 0.06, 0.002), 21u);  // (0.06 - 0.02) / 0.002 = 19.999999999999996
   EXPECT_EQ(range_count(0, 10, 3), 4u);            // 0 3 6 9
