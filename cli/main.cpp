@@ -80,7 +80,7 @@ int run_command(const std::string& model_path, const std::vector<std::string>& s
   const jumpsim::Result r = jumpsim::simulate(model, options);
   if (!trajectory.empty()) jumpsim::sweep::write_whole_file(trajectory, traj_text.str());
   if (json)
-    std::cout << jumpsim::result_to_json(model, r).dump(2) << "\n";
+    std::cout << jumpsim::json_text(jumpsim::result_to_json(model, r)) << "\n";
   else
     jumpsim::print_summary(std::cout, model, r);
   flush_stdout();
@@ -178,7 +178,7 @@ int optimize_command(const OptimizeArgs& a, bool threads_given) {
   nlohmann::json result = op::run_optimize_study(study, settings);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   result["wall_time_s"] = wall;
-  const std::string text = result.dump(2) + "\n";
+  const std::string text = jumpsim::json_text(result) + "\n";
   if (a.out.empty()) {
     std::cout << text;
     flush_stdout();

@@ -25,16 +25,27 @@ InputError::InputError(std::string file, std::string pointer, std::string what)
 
 namespace {
 
-// Follows the parser through the document, so that a syntax error or a number that
-// overflows a double (1e999) is reported at the value where parsing stopped.
+// A key an object has already named: nlohmann would keep the last one silently.
+struct DuplicateKey {
+  std::string key;
+};
+
+// Follows the parser through the document, so that a syntax error, a number that overflows a
+// double (1e999) or a duplicate key is reported at the value where parsing stopped.
 class ParsePosition {
  public:
   void on(json::parse_event_t event, const json& parsed) {
     using E = json::parse_event_t;
     switch (event) {
-      case E::object_start: levels_.push_back({false, false, {}, 0}); break;
-      case E::array_start: levels_.push_back({true, false, {}, 0}); break;
-      case E::key: levels_.back().key = parsed.get<std::string>(), levels_.back().has_key = true; break;
+      case E::object_start: levels_.push_back({false, false, {}, 0, {}}); break;
+      case E::array_start: levels_.push_back({true, false, {}, 0, {}}); break;
+      case E::key: {
+        Level& l = levels_.back();
+        l.key = parsed.get<std::string>();
+        l.has_key = true;
+        if (!l.keys.insert(l.key).second) throw DuplicateKey{l.key};
+        break;
+      }
       case E::object_end:
       case E::array_end: levels_.pop_back(), next(); break;
       case E::value: next(); break;
@@ -58,6 +69,7 @@ class ParsePosition {
     bool is_array, has_key;
     std::string key;
     std::size_t index;
+    std::set<std::string> keys;  // an object's keys so far
   };
   void next() {
     if (!levels_.empty() && levels_.back().is_array) ++levels_.back().index;
@@ -73,6 +85,8 @@ json read_json_file(const std::string& path) {
   ParsePosition where;
   try {
     return json::parse(in, [&where](int, json::parse_event_t event, json& parsed) { return where.on(event, parsed), true; });
+  } catch (const DuplicateKey& d) {
+    throw InputError(path, where.pointer(), "duplicate key '" + d.key + "': an object names each key once (the later value would silently win)");
   } catch (const json::out_of_range& e) {  // nlohmann refuses a literal that overflows a double
     throw InputError(path, where.pointer(), std::string("must be finite: ") + e.what());
   } catch (const json::exception& e) {

@@ -26,6 +26,8 @@ std::string format_number(double x) {
   return std::string(buf, res.ptr);
 }
 
+std::string json_text(const nlohmann::json& j) { return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace); }
+
 nlohmann::json number_or_null(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
 
 nlohmann::json result_to_json(const Model& m, const Result& r) {

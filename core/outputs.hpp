@@ -56,6 +56,11 @@ struct Result {
 // A number as JSON, or null where it is not finite (JSON has no NaN or infinity).
 nlohmann::json number_or_null(double x);
 
+// JSON as the text jumpsim writes (files, stdout): indented by 2, and a string that is not
+// UTF-8 (a path is bytes, not text) has each invalid byte replaced by U+FFFD instead of
+// failing the write.
+std::string json_text(const nlohmann::json& j);
+
 nlohmann::json result_to_json(const Model& model, const Result& r);
 void print_summary(std::ostream& out, const Model& model, const Result& r);
 

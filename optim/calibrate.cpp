@@ -100,7 +100,7 @@ void report_fit(const OptimizeStudy& study, const RunSettings& settings, const s
   for (std::size_t k = 0; k < results.size(); ++k) statuses[c.cases[k].name] = results[k].status;
   json fitted_model = study.model_document;
   for (std::size_t i = 0; i < x.size(); ++i) fitted_model[json::json_pointer(s.parameters[i].param)] = x[i];
-  write_file(study.fitted_model, fitted_model.dump(2) + "\n");
+  write_file(study.fitted_model, json_text(fitted_model) + "\n");
   out["fitted"] = parameters_json(s, x);
   out["objective"] = number_or_null(objective);
   out["residuals"] = residuals;

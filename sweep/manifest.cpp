@@ -56,7 +56,7 @@ json manifest_json(const Manifest& m) {
   };
 }
 
-void write_manifest(const std::string& path, const Manifest& m) { write_whole_file(path, manifest_json(m).dump(2) + "\n"); }
+void write_manifest(const std::string& path, const Manifest& m) { write_whole_file(path, json_text(manifest_json(m)) + "\n"); }
 
 ManifestInfo read_manifest(const std::string& path) {
   ManifestInfo info;

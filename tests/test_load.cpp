@@ -227,6 +227,18 @@ TEST(Load, SyntaxErrorNamesTheFile) {
   EXPECT_TRUE(throws_input_error([&] { load_model_file(empty.path); }, empty.path, "", "invalid JSON"));
 }
 
+TEST(Load, ADuplicateKeyIsAnErrorAtItsPointer) {
+  // "mass": 0.1188, "mass": -5 would otherwise load as -5 without a word.
+  std::string text = prototype_text_with_literal("/bodies/0/mass", "0.1188, \"mass\": -5");
+  const TempFile f(text);
+  EXPECT_TRUE(throws_input_error([&] { load_model_file(f.path); }, f.path, "/bodies/0/mass", "duplicate key 'mass'"));
+  // The same key in two objects is no duplicate, and a study is read the same way.
+  const TempFile g(R"({"a": {"k": 1}, "b": {"k": 2}, "c": [{"k": 1}, {"k": 2, "j": {"k": 3}}]})");
+  EXPECT_NO_THROW(read_json_file(g.path));
+  const TempFile h(R"({"c": [{"k": 1}, {"k": 2, "j": 3, "j": 4}]})");
+  EXPECT_TRUE(throws_input_error([&] { read_json_file(h.path); }, h.path, "/c/1/j", "duplicate key 'j'"));
+}
+
 TEST(Load, DocumentMustBeAnObject) {
   const TempFile f("[1, 2]");
   EXPECT_TRUE(throws_input_error([&] { load_model_file(f.path); }, f.path, "", "expected an object"));

@@ -186,6 +186,24 @@ TEST(Files, AHeaderOnlyCsvWithoutAManifestIsNothingToResume) {
   EXPECT_NE(r.err.find("missing, so nothing says"), std::string::npos) << r.err;
 }
 
+TEST(Files, APathThatIsNotUtf8IsWrittenAsBytes) {
+  // A path is bytes: its invalid UTF-8 byte shows as U+FFFD in the manifest's JSON, and the
+  // files are written (it was exit 3, "invalid UTF-8 byte", after the CSV's header).
+  TempDir dir;
+  const std::string study = small_study(dir);
+  const std::string csv = dir.file("r\xff.csv");
+  const auto r = run_cli({"sweep", study, "--out", csv, "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json manifest = nlohmann::json::parse(slurp(csv + ".json"));
+  EXPECT_EQ(manifest.at("completed"), true);
+  EXPECT_NE(manifest.at("csv").get<std::string>().find("r\xef\xbf\xbd.csv"), std::string::npos);
+  const auto resume = run_cli({"sweep", study, "--out", csv, "--resume", "--quiet"});
+  EXPECT_EQ(resume.exit_code, 0) << resume.err;
+  const auto opt = run_cli({"optimize", test::source_path("configs/zero_stiffness.json"), "--out", dir.file("o\xfe.json")});
+  EXPECT_EQ(opt.exit_code, 0) << opt.err;
+  EXPECT_TRUE(nlohmann::json::parse(slurp(dir.file("o\xfe.json"))).contains("roots"));
+}
+
 TEST(Files, ResumeChecksEveryKeptRowsAxisValues) {
   TempDir dir;
   const std::string study = small_study(dir);
