@@ -49,6 +49,8 @@ bool replaceable(const std::string& path) {
 }
 
 LockedFile::LockedFile(const std::string& path) : path_(path) {
+  struct stat st {};
+  created_ = lstat(path.c_str(), &st) != 0 && errno == ENOENT;
   fd_ = open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd_ < 0 && errno == EACCES) fd_ = open(path.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
   if (fd_ < 0) throw InputError(path, "", "cannot open for writing: " + reason());
@@ -73,6 +75,13 @@ void LockedFile::close_checked() {
   const int fd = fd_;
   fd_ = -1;
   if (fd >= 0 && ::close(fd) != 0) throw InputError(path_, "", "cannot write: " + reason());
+}
+
+void LockedFile::discard() {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+  if (created_) std::remove(path_.c_str());
+  created_ = false;
 }
 
 bool write_all(int fd, const std::string& text) {
@@ -103,13 +112,18 @@ void write_whole_file(const std::string& path, const std::string& text) {
   LockedFile lock(path);
   const std::string tmp = path + ".tmp";
   const int fd = open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw InputError(path, "", "cannot write " + tmp + ": " + reason());
+  if (fd < 0) {
+    const std::string why = reason();
+    lock.discard();
+    throw InputError(path, "", "cannot write " + tmp + ": " + why);
+  }
   bool ok = write_all(fd, text);
   int e = errno;
   if (::close(fd) != 0 && ok) ok = false, e = errno;
   if (ok && std::rename(tmp.c_str(), path.c_str()) != 0) ok = false, e = errno;
   if (!ok) {
     std::remove(tmp.c_str());
+    lock.discard();
     errno = e;
     throw InputError(path, "", "cannot write: " + reason());
   }

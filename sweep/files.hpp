@@ -34,10 +34,14 @@ class LockedFile {
   int fd() const { return fd_; }
   // Closes the descriptor (releasing the lock), reporting a failed close.
   void close_checked();
+  // After a failure: closes it, and removes the file if this object created it (so that a
+  // refused or failed command leaves no empty output behind).
+  void discard();
 
  private:
   std::string path_;
   int fd_ = -1;
+  bool created_ = false;
 };
 
 // Writes `text` to path as a whole: locked, through PATH.tmp renamed over it for a regular file

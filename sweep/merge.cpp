@@ -1,16 +1,24 @@
 #include "merge.hpp"
 
+#include "files.hpp"
+
 #include "core/load.hpp"
 #include "csv.hpp"
 #include "engine.hpp"
 #include "manifest.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 
 namespace jumpsim::sweep {
 
@@ -97,13 +105,31 @@ MergeReport merge_shards(const std::string& out, const std::vector<std::string>&
     else if (line != header) throw InputError(s->csv, "", "its header differs from " + by_index.front()->csv + "'s");
   }
 
-  const std::string tmp = out + ".tmp";
+  // Written through OUT.tmp renamed over OUT (locked while it is written; the temporary removed
+  // if anything fails), or in place where OUT is a device, FIFO or symlink.
+  const bool regular = replaceable(out);
+  std::optional<LockedFile> lock;
+  if (regular) lock.emplace(out);
+  const std::string target = regular ? out + ".tmp" : out;
+  const int fd = open(target.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw InputError(out, "", "cannot write " + target + ": " + std::strerror(errno));
+  auto abandon = [&] {
+    ::close(fd);
+    if (regular) std::remove(target.c_str());
+    if (lock) lock->discard();
+  };
+  auto fail = [&](const std::string& why) {
+    abandon();
+    throw InputError(out, "", why);
+  };
   MergeReport report;
   report.shards = n;
-  {
-    std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
-    if (!o) throw InputError(tmp, "", "cannot write");
-    o << header << '\n';
+  std::string buffer = header + '\n';
+  auto flush = [&] {
+    if (!write_all(fd, buffer)) fail("cannot write: " + std::string(std::strerror(errno)));
+    buffer.clear();
+  };
+  try {
     std::string line;
     std::vector<std::string> fields;
     ParsedRow row;
@@ -115,16 +141,32 @@ MergeReport merge_shards(const std::string& out, const std::vector<std::string>&
       if (!parse_row(line, columns, fields, row)) throw InputError(s.csv, "", where + " is not a row of this study");
       if (row.index != g) throw InputError(s.csv, "", where + " has index " + std::to_string(row.index) + ", expected " + std::to_string(g));
       report.tally.add(row.status, row.no_flip);
-      o << line << '\n';
+      buffer += line;
+      buffer += '\n';
+      if (buffer.size() >= (1u << 20)) flush();
     }
     for (ShardFile* s : by_index) {
       bool complete = false;
       if (s->reader->next(line, complete)) throw InputError(s->csv, "", "has more rows than its share of the study");
     }
-    o.flush();
-    if (!o) throw InputError(tmp, "", "cannot write");
+  } catch (const InputError&) {
+    abandon();
+    throw;
   }
-  if (std::rename(tmp.c_str(), out.c_str()) != 0) throw InputError(out, "", "cannot write (rename from " + tmp + " failed)");
+  flush();
+  if (::close(fd) != 0) {
+    const int e = errno;
+    if (regular) std::remove(target.c_str());
+    if (lock) lock->discard();
+    throw InputError(out, "", "cannot write: " + std::string(std::strerror(e)));
+  }
+  if (regular && std::rename(target.c_str(), out.c_str()) != 0) {
+    const int e = errno;
+    std::remove(target.c_str());
+    if (lock) lock->discard();
+    throw InputError(out, "", "cannot write (renaming " + target + " over it): " + std::string(std::strerror(e)));
+  }
+  if (lock) lock->close_checked();
   report.rows = report.tally.rows();
   report.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 

@@ -204,6 +204,27 @@ TEST(Files, APathThatIsNotUtf8IsWrittenAsBytes) {
   EXPECT_TRUE(nlohmann::json::parse(slurp(dir.file("o\xfe.json"))).contains("roots"));
 }
 
+TEST(Files, AMergeThatCannotWriteSaysWhyAndLeavesNothing) {
+  TempDir dir;
+  const std::string study = small_study(dir);
+  std::vector<std::string> shards;
+  for (int i = 0; i < 2; ++i) {
+    shards.push_back(dir.file("s" + std::to_string(i) + ".csv"));
+    ASSERT_EQ(run_cli({"sweep", study, "--shard", std::to_string(i) + "/2", "--out", shards.back(), "--quiet"}).exit_code, 0);
+  }
+  const auto full = run_cli({"merge", "/dev/full", shards[0], shards[1]});
+  EXPECT_EQ(full.exit_code, 2);
+  EXPECT_NE(full.err.find("/dev/full: /: cannot write: No space left on device"), std::string::npos) << full.err;
+  // A shard cut short: refused, with neither OUT nor OUT.tmp left behind.
+  const std::string text = slurp(shards[1]);
+  dir.write("s1.csv", text.substr(0, text.rfind('\n', text.size() - 2) + 1));
+  const std::string out = dir.file("merged.csv");
+  const auto cut = run_cli({"merge", out, shards[0], shards[1]});
+  EXPECT_EQ(cut.exit_code, 2) << cut.err;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(out + ".tmp"));
+}
+
 TEST(Files, ResumeChecksEveryKeptRowsAxisValues) {
   TempDir dir;
   const std::string study = small_study(dir);
