@@ -377,6 +377,12 @@ class ModelBuilder {
       // A vertex is [x, y] or the name of one of the body's points, so that an outline follows
       // the points a study or a calibration moves (a link drawn from "hip" to "knee").
       const json& outline = r.array("outline", false);
+      // Every vertex is a ground contact whose height the simulation watches and that joins
+      // each impact's constraint set; a drawing's thousands of vertices belong elsewhere.
+      constexpr std::size_t kMaxOutlineVertices = 1000;
+      if (outline.size() > kMaxOutlineVertices)
+        r.fail("outline", "has " + std::to_string(outline.size()) + " vertices; at most " + std::to_string(kMaxOutlineVertices) +
+                              " (each is a ground contact the simulation watches)");
       for (std::size_t k = 0; k < outline.size(); ++k)
         b.outline.push_back(point_of(r, b, outline[k], [&] { return index_pointer(r.at("outline"), k); }));
       r.finish();

@@ -6,6 +6,9 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <cmath>
+
 #include <cstdio>
 #include <limits>
 #include <string>
@@ -237,6 +240,22 @@ TEST(Load, ADuplicateKeyIsAnErrorAtItsPointer) {
   EXPECT_NO_THROW(read_json_file(g.path));
   const TempFile h(R"({"c": [{"k": 1}, {"k": 2, "j": 3, "j": 4}]})");
   EXPECT_TRUE(throws_input_error([&] { read_json_file(h.path); }, h.path, "/c/1/j", "duplicate key 'j'"));
+}
+
+TEST(Load, AnOutlineOfTooManyVerticesIsRefusedAtOnce) {
+  // 10^5 vertices (validation was quadratic in them: 11.6 s) are refused before any is read.
+  json doc = test::prototype_document();
+  json outline = json::array();
+  for (int i = 0; i < 100000; ++i) outline.push_back({0.1 * std::cos(i * 2 * M_PI / 100000), 0.015 + 0.01 * std::sin(i * 2 * M_PI / 100000)});
+  doc["bodies"][0]["outline"] = outline;
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_TRUE(throws_input_error([&] { load_model(doc, "big.json"); }, "big.json", "/bodies/0/outline", "has 100000 vertices; at most 1000"));
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.0);
+  // One vertex over the limit is refused too.
+  doc["bodies"][0]["outline"] = json::array();
+  for (int i = 0; i < 1000; ++i) doc["bodies"][0]["outline"].push_back({0.1 * i / 999.0, 0.03});
+  doc["bodies"][0]["outline"].push_back({0.1, 0.0});
+  EXPECT_TRUE(throws_input_error([&] { load_model(doc, "big.json"); }, "big.json", "/bodies/0/outline", "has 1001 vertices"));
 }
 
 TEST(Load, DocumentMustBeAnObject) {
