@@ -2,7 +2,8 @@
 # Installs the Debian packages jumpsim builds and runs with (only those missing).
 set -euo pipefail
 packages=(build-essential cmake pkg-config libeigen3-dev libsundials-dev nlohmann-json3-dev libcli11-dev
-          libgtest-dev libbenchmark-dev libnlopt-cxx-dev libceres-dev python3-matplotlib)
+          libgtest-dev libbenchmark-dev libnlopt-cxx-dev libceres-dev python3-matplotlib
+          clang libclang-rt-14-dev libomp-14-dev)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
