@@ -28,6 +28,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -96,6 +97,17 @@ void check_threads(const char* command, int threads) {
   if (threads > 8 * cores)
     throw UsageError(prefix + "must be at most " + std::to_string(8 * cores) + " (8 per core of this machine's " + std::to_string(cores) +
                      "), got " + std::to_string(threads));
+  // That many threads can run at once here (a process limit, ulimit -u, may say no): checked
+  // by starting them, since OpenMP's runtime would print its own error and exit 1 mid-run.
+  std::vector<std::thread> probe;
+  try {
+    for (int i = 1; i < threads; ++i) probe.emplace_back([] {});
+  } catch (const std::system_error& e) {
+    for (std::thread& t : probe) t.join();
+    throw UsageError(prefix + "cannot start " + std::to_string(threads) + " threads here (" + e.code().message() +
+                     "; a process limit such as ulimit -u?)");
+  }
+  for (std::thread& t : probe) t.join();
 }
 
 // "I/N" with 0 <= I < N.

@@ -242,6 +242,27 @@ TEST(Files, ResumeChecksEveryKeptRowsAxisValues) {
   EXPECT_EQ(slurp(csv), text);  // refused before anything was written
 }
 
+TEST(Files, ThreadsThatCannotStartAreAUserErrorNotAnAbort) {
+  // Under a process limit (ulimit -u) OpenMP's runtime printed its own error and exited 1 with
+  // a header-only CSV; --threads is now tried first. Root is not held to ulimit -u, so the
+  // command runs as nobody.
+  if (geteuid() != 0 || std::system("command -v runuser bash > /dev/null") != 0) GTEST_SKIP() << "needs root, runuser and bash";
+  TempDir dir;
+  std::filesystem::permissions(dir.path, fs::perms::all);
+  const std::string study = small_study(dir);
+  for (const char* f : {"study.json", "prototype.json"}) std::filesystem::permissions(dir.file(f), fs::perms::all);
+  const std::string out = dir.file("out.csv");
+  if (std::system(("runuser -u nobody -- test -x " + std::string(JUMPSIM_CLI) + " -a -r " + study).c_str()) != 0)
+    GTEST_SKIP() << "nobody cannot run " << JUMPSIM_CLI << " here";
+  const std::string command = "runuser -u nobody -- bash -c 'ulimit -u 5; " + std::string(JUMPSIM_CLI) + " sweep " + study +
+                              " --threads 16 --out " + out + " --quiet 2> " + dir.file("err.txt") + "'";
+  const int status = std::system(command.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  EXPECT_NE(slurp(dir.file("err.txt")).find("--threads: cannot start 16 threads here"), std::string::npos) << slurp(dir.file("err.txt"));
+  EXPECT_FALSE(fs::exists(out));
+}
+
 TEST(Files, AnInterruptEndsA10To12PointSweepWithinASecond) {
   TempDir dir;
   dir.write("prototype.json", slurp(prototype_path()));
