@@ -123,11 +123,24 @@ bool LineReader::next(std::string& line, bool& complete) {
   return true;
 }
 
-ExistingCsv scan_csv(const std::string& path, const std::string& header, const Shard& shard, std::uint64_t shard_points,
-                     const Study* study) {
-  ExistingCsv e;
-  std::vector<double> axis_values(study ? study->axes.size() : 0);
+std::string axis_mismatch(const std::vector<std::string>& fields, std::uint64_t index, const PointSet& points, std::vector<double>& scratch) {
+  const std::vector<Axis>& axes = points.axes();
+  scratch.resize(axes.size());
+  points.values(index, scratch.data());
   std::string expected;
+  for (std::size_t a = 0; a < axes.size(); ++a) {
+    expected.clear();
+    append_value(expected, scratch[a], axes[a].boolean);
+    if (1 + a >= fields.size() || fields[1 + a] != expected)
+      return "has " + axes[a].name + " = " + (1 + a < fields.size() ? fields[1 + a] : std::string("nothing")) + ", but that point's is " + expected;
+  }
+  return "";
+}
+
+ExistingCsv scan_csv(const std::string& path, const std::string& header, const Shard& shard, std::uint64_t shard_points,
+                     const PointSet* points) {
+  ExistingCsv e;
+  std::vector<double> axis_values;
   LineReader in(path);
   std::string line;
   bool complete = false;
@@ -155,16 +168,11 @@ ExistingCsv scan_csv(const std::string& path, const std::string& header, const S
     if (row.index != shard.global(e.rows))
       throw InputError(path, "", "line " + std::to_string(line_number) + " has index " + std::to_string(row.index) + ", expected " +
                                      std::to_string(shard.global(e.rows)));
-    if (study) {  // a kept row must be the point its index names: an edited axis value is caught
-      study->points.values(row.index, axis_values.data());
-      for (std::size_t a = 0; a < axis_values.size(); ++a) {
-        expected.clear();
-        append_value(expected, axis_values[a], study->axes[a].boolean);
-        if (fields[1 + a] != expected)
-          throw InputError(path, "", "line " + std::to_string(line_number) + " (index " + std::to_string(row.index) + ") has " +
-                                         study->axes[a].name + " = " + fields[1 + a] + ", but that point's is " + expected +
-                                         "; the file was edited or is another study's");
-      }
+    if (points) {  // a kept row must be the point its index names: an edited axis value is caught
+      const std::string why = axis_mismatch(fields, row.index, *points, axis_values);
+      if (!why.empty())
+        throw InputError(path, "", "line " + std::to_string(line_number) + " (index " + std::to_string(row.index) + ") " + why +
+                                       "; the file was edited or is another study's");
     }
     e.tally.add(row.status, row.no_flip);
     ++e.rows;

@@ -73,8 +73,12 @@ struct ExistingCsv {
   bool torn = false;
   Tally tally;
 };
-// With `study`, every row's axis values must be those of the point its index names.
+// With `points`, every row's axis values must be those of the point its index names.
 ExistingCsv scan_csv(const std::string& path, const std::string& header, const Shard& shard, std::uint64_t shard_points,
-                     const Study* study = nullptr);
+                     const PointSet* points = nullptr);
+
+// "" if a row's axis fields (fields[1..]) are the values of point `index`, as the CSV writes
+// them; else which axis differs and how (an edited row, or another study's).
+std::string axis_mismatch(const std::vector<std::string>& fields, std::uint64_t index, const PointSet& points, std::vector<double>& scratch);
 
 }  // namespace jumpsim::sweep

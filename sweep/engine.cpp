@@ -247,7 +247,7 @@ ResumePoint find_resume_point(const Study& study, const RunOptions& opt, const s
     std::cerr << "jumpsim sweep: warning: " << opt.csv << " was started by jumpsim " << commit.dump() << ", this is "
               << JUMPSIM_GIT_COMMIT << "; rows from the two may differ\n";
   if (!have_csv) return rp;
-  const ExistingCsv e = scan_csv(opt.csv, header, opt.shard, points, &study);
+  const ExistingCsv e = scan_csv(opt.csv, header, opt.shard, points, &study.points);
   if (!e.header) return rp;
   rp.fresh = false;
   rp.rows = e.rows;

@@ -6,6 +6,7 @@
 #include "csv.hpp"
 #include "engine.hpp"
 #include "manifest.hpp"
+#include "study.hpp"
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -93,6 +94,9 @@ MergeReport merge_shards(const std::string& out, const std::vector<std::string>&
     if (s->info.points != s->info.shard.size(total))
       throw InputError(s->manifest, "/points", "does not match the study's " + std::to_string(total) + " points");
 
+  // Every row must be the point its index names: the study's points, rebuilt from the manifest.
+  const PointSet points = resolved_points(raw.value("study", json()), first.manifest, "/study");
+  if (points.size() != total) throw InputError(first.manifest, "/study", "has " + std::to_string(points.size()) + " points, not points_total");
   prepare_output(out, "");
   std::string header;
   Columns columns;
@@ -132,6 +136,7 @@ MergeReport merge_shards(const std::string& out, const std::vector<std::string>&
   try {
     std::string line;
     std::vector<std::string> fields;
+    std::vector<double> axis_values;
     ParsedRow row;
     for (std::uint64_t g = 0; g < total; ++g) {
       ShardFile& s = *by_index[static_cast<std::size_t>(g % n)];
@@ -140,6 +145,8 @@ MergeReport merge_shards(const std::string& out, const std::vector<std::string>&
       if (!s.reader->next(line, complete) || !complete) throw InputError(s.csv, "", "ends before its " + where + " (index " + std::to_string(g) + ")");
       if (!parse_row(line, columns, fields, row)) throw InputError(s.csv, "", where + " is not a row of this study");
       if (row.index != g) throw InputError(s.csv, "", where + " has index " + std::to_string(row.index) + ", expected " + std::to_string(g));
+      if (const std::string why = axis_mismatch(fields, g, points, axis_values); !why.empty())
+        throw InputError(s.csv, "", where + " (index " + std::to_string(g) + ") " + why + "; the file was edited or is another study's");
       report.tally.add(row.status, row.no_flip);
       buffer += line;
       buffer += '\n';

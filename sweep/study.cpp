@@ -248,6 +248,54 @@ class StudyBuilder {
 
 }  // namespace
 
+PointSet resolved_points(const json& resolved, const std::string& file, const std::string& where) {
+  try {
+    const std::string mode_text = resolved.at("mode").get<std::string>();
+    Mode mode = Mode::grid;
+    bool known = false;
+    for (Mode m : {Mode::grid, Mode::zip, Mode::random, Mode::lhs})
+      if (mode_text == mode_name(m)) mode = m, known = true;
+    if (!known) throw InputError(file, where + "/mode", "unknown mode '" + mode_text + "'");
+    std::vector<Axis> axes;
+    for (const json& j : resolved.at("axes")) {
+      Axis a;
+      a.name = j.at("name").get<std::string>();
+      a.param = j.at("param").get<std::string>();
+      bool found = false;
+      for (Axis::Kind k : {Axis::Kind::values, Axis::Kind::linspace, Axis::Kind::logspace, Axis::Kind::range, Axis::Kind::uniform,
+                           Axis::Kind::normal}) {
+        if (!j.contains(kind_name(k))) continue;
+        const json& spec = j.at(kind_name(k));
+        a.kind = k;
+        found = true;
+        switch (k) {
+          case Axis::Kind::values:
+            for (const json& v : spec) {
+              a.boolean = v.is_boolean();
+              a.values.push_back(v.is_boolean() ? (v.get<bool>() ? 1.0 : 0.0) : v.get<double>());
+            }
+            break;
+          case Axis::Kind::linspace:
+          case Axis::Kind::logspace: a.a = spec.at(0), a.b = spec.at(1), a.n = spec.at(2).get<std::uint64_t>(); break;
+          case Axis::Kind::range:
+            a.a = spec.at(0), a.b = spec.at(1), a.step = spec.at(2);
+            a.n = range_count(a.a, a.b, a.step);
+            break;
+          case Axis::Kind::uniform: a.a = spec.at(0), a.b = spec.at(1); break;
+          case Axis::Kind::normal: a.a = spec.at("mean"), a.b = spec.at("sd"); break;
+        }
+      }
+      if (!found) throw InputError(file, where + "/axes", "an axis without values");
+      axes.push_back(std::move(a));
+    }
+    const std::uint64_t samples = is_sampled(mode) ? resolved.at("samples").get<std::uint64_t>() : 0;
+    const std::uint64_t seed = is_sampled(mode) ? resolved.at("seed").get<std::uint64_t>() : 0;
+    return PointSet(mode, std::move(axes), samples, seed);
+  } catch (const json::exception& e) {
+    throw InputError(file, where, std::string("not a jumpsim sweep study: ") + e.what());
+  }
+}
+
 Study load_study(const std::string& path) {
   try {
     return StudyBuilder(path).build();

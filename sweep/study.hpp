@@ -51,6 +51,11 @@ struct Study {
 
 Study load_study(const std::string& path);
 
+// The points of a study from its resolved JSON (a manifest's "study", as Study::resolved
+// writes it), so that a merge can check each row against its index; an InputError at
+// `where` in `file` if it is not one.
+PointSet resolved_points(const nlohmann::json& resolved, const std::string& file, const std::string& where);
+
 // FNV-1a, 64 bits, as 16 lower-case hex digits.
 std::string fnv1a64_hex(std::string_view bytes);
 

@@ -215,6 +215,16 @@ TEST(Files, AMergeThatCannotWriteSaysWhyAndLeavesNothing) {
   const auto full = run_cli({"merge", "/dev/full", shards[0], shards[1]});
   EXPECT_EQ(full.exit_code, 2);
   EXPECT_NE(full.err.find("/dev/full: /: cannot write: No space left on device"), std::string::npos) << full.err;
+  // A shard with an edited axis value: refused, naming the row (the merge rebuilds the study's
+  // points from the manifest).
+  const std::string first = slurp(shards[0]);
+  const std::size_t k = first.find("\n0,") + 3, comma = first.find(',', k);
+  dir.write("s0.csv", first.substr(0, k) + "777" + first.substr(comma));
+  const auto edited = run_cli({"merge", dir.file("m.csv"), shards[0], shards[1]});
+  EXPECT_EQ(edited.exit_code, 2);
+  EXPECT_NE(edited.err.find("row 1 (index 0) has k = 777, but that point's is " + first.substr(k, comma - k)), std::string::npos) << edited.err;
+  EXPECT_FALSE(fs::exists(dir.file("m.csv")));
+  dir.write("s0.csv", first);
   // A shard cut short: refused, with neither OUT nor OUT.tmp left behind.
   const std::string text = slurp(shards[1]);
   dir.write("s1.csv", text.substr(0, text.rfind('\n', text.size() - 2) + 1));
