@@ -248,7 +248,7 @@ int main(int argc, char** argv) {
   sweep->add_flag("--quiet", sweep_args.quiet, "print nothing but errors");
 
   OptimizeArgs optimize_args;
-  auto* optimize = app.add_subcommand("optimize", "zero crossings, design optimisation or calibration (STUDY.json's optimize block), with NLopt");
+  auto* optimize = app.add_subcommand("optimize", "zero crossings, design optimisation or calibration (STUDY.json's optimize block), with NLopt or Ceres");
   optimize->add_option("study", optimize_args.study, "study file (JSON)")->required();
   optimize->add_option("--out", optimize_args.out, "write the result JSON here (default: stdout)");
   auto* optimize_threads = optimize->add_option("--threads", optimize_args.threads, "threads (default: OMP_NUM_THREADS, else every core)");
