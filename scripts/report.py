@@ -45,6 +45,9 @@ TARGETS = [
 ]
 TOLERANCE_TEXT = {"zero_stiffness": "1 %"}
 RUN_SET = {"epj": {}, "no_epj": {"/epj/enabled": False}}
+# The jumps at the paper's three zero crossings, each one value moved from the baseline
+# (scripts/reproduce.sh runs them as results/run_<name>.json).
+CROSSING_SET = {"k_zero": ("/epj/stiffness", 1566.0), "x_zero": ("/epj/joint_x", 0.03035), "y_zero": ("/epj/joint_y", 0.0037)}
 
 # How a value is shown in the Markdown (SI in the JSON): scale, unit, decimals.
 DISPLAY = {"rad/s": (1.0, "rad/s", 3), "m_height": (100.0, "cm", 2), "m_distance": (1.0, "m", 3),
@@ -740,8 +743,7 @@ def mechanism_checks(model, run, rows):
             closing = float(before[-1]["phi"]) > float(at[0]["phi"])
     add("relocks while closing", "the switch relocks at phi0 with phi falling",
         "no relock" if closing is None else ("phi falling at the relock" if closing else "phi not falling"), bool(closing))
-    stop_names = {st.get("name") for st in model.get("stops", []) if st.get("joint") == "epj"}
-    hit = [e["name"] for e in run.get("events", []) if e["name"].split(":", 1)[-1] in stop_names]
+    hit = epj_stops_reached(model, run)
     add("no EPJ stop", "no stop on the EPJ is reached", ", ".join(hit) if hit else "none reached", not hit)
     frac = t_rel / t_to if finite(t_rel) and finite(t_to) and t_to > 0 else None
     add("release", "near the start of the jump (the paper: the moment the jump begins)",
@@ -756,6 +758,75 @@ def mechanism_checks(model, run, rows):
         add("spring end C on its body", "C on the module's outline, or on a stated arm",
             "on the outline" if arm == 0 else f"{mm(arm)} outside the outline: an arm of that length", arm == 0)
     return checks
+
+
+def epj_stops_reached(model, run):
+    """The names of the stops on the EPJ that a jump's events reach."""
+    names = {st.get("name") for st in model.get("stops", []) if st.get("joint") == "epj"}
+    return [e["name"] for e in (run or {}).get("events", []) if e["name"].split(":", 1)[-1] in names]
+
+
+def relocks_in_air(run):
+    t_to, t_lock = (run or {}).get("t_takeoff"), (run or {}).get("t_relock")
+    return finite(t_to) and finite(t_lock) and t_lock >= t_to
+
+
+def crossing_checks(model, runs):
+    """At each of the paper's zero crossings: whether the jump reaches a stop on the EPJ and relocks in the air."""
+    out = []
+    for name, (param, value) in CROSSING_SET.items():
+        run = runs.get(name)
+        if not run:
+            out.append({"case": name, "param": param, "value": value, "status": None, "stops": None, "relocks_in_air": None})
+            continue
+        out.append({"case": name, "param": param, "value": value, "status": run.get("status"),
+                    "stops": epj_stops_reached(model, run), "relocks_in_air": relocks_in_air(run),
+                    "epj_max_opening": run.get("epj_max_opening"), "omega_final": run.get("omega_final")})
+    return out
+
+
+def relock_counts(sweeps):
+    """For each sweep, how its points with the EPJ end: relocked in the air, never opened (the switch released
+    but the module stayed on it; nothing to relock) or not relocked before landing (every other row)."""
+    out = {}
+    for name in ("sweep_stiffness", "sweep_joint_x", "sweep_joint_y", "sweep_grid_xyk"):
+        s = sweeps.get(name)
+        if not s or not s.ok() or "t_relock" not in s.rows[0]:
+            continue
+        rows = [r for r in s.rows if "epj" not in r or num(r["epj"]) in (True, 1.0)]
+        relocked = sum(1 for r in rows if relocks_in_air({"t_takeoff": num(r["t_takeoff"]), "t_relock": num(r["t_relock"])}))
+        never = sum(1 for r in rows if r["status"] == "ok" and not finite(num(r["t_relock"])))
+        out[name] = {"points": len(rows), "relock_in_air": relocked, "never_opened": never,
+                     "not_relocked": len(rows) - relocked - never}
+    return out
+
+
+def beyond_baseline_text(crossings, relocks):
+    lines = ["Beyond the baseline jump (generated from `results/run_k_zero.json`, `run_x_zero.json`, `run_y_zero.json`, "
+             "each the baseline with one value at the paper's zero crossing, and from the sweeps' `t_takeoff` and "
+             "`t_relock` columns):", ""]
+    rows = []
+    for c in crossings:
+        if c["status"] is None:
+            rows.append([c["case"], f"`{c['param']}` = {g(c['value'])}", "not run", "-", "-"])
+            continue
+        rows.append([c["case"], f"`{c['param']}` = {g(c['value'])}", c["status"],
+                     ", ".join(c["stops"]) if c["stops"] else "none",
+                     "yes" if c["relocks_in_air"] else "**no**"])
+    lines.append(md_table(["crossing", "value", "status", "EPJ stops reached", "relocks in the air"], rows))
+    lines.append("")
+    share = []
+    for name, c in relocks.items():
+        pct = lambda n: f"{n} ({100 * n / c['points']:.1f} %)" if c["points"] else str(n)
+        share.append([f"`configs/{name}.json`", c["points"], pct(c["relock_in_air"]), pct(c["never_opened"]),
+                      pct(c["not_relocked"])])
+    if share:
+        lines.append(md_table(["sweep", "points with the EPJ", "relock in the air", "never open (shut all along)",
+                               "not relocked before landing"], share))
+        lines.append("")
+        lines.append("The issue's goals: every point of the three paper sweeps relocks in the air, and at least 90 % "
+                     "of the xyk grid. A point whose EPJ never opens is the rigid robot's jump: nothing to relock.")
+    return "\n".join(lines)
 
 
 def mechanism_text(checks, aerial, spring):
@@ -927,6 +998,8 @@ def write_md(path, ctx):
     L.append("")
     L.append(mechanism_text(ctx["mechanism"], ctx["aerial"], ctx["spring"]))
     L.append("")
+    L.append(beyond_baseline_text(ctx["crossings"], ctx["relocks"]))
+    L.append("")
 
     # trends
     L.append("## The paper's trends")
@@ -1067,63 +1140,52 @@ def write_md(path, ctx):
         f.write("\n".join(L))
 
 
-EXPLANATION = """Why (hand-written; the research note `/work/research/RESEARCH.md` has the measurements behind it):
+EXPLANATION = """Why (hand-written; the numbers it rests on are in the tables above and in the commands named):
 
 - **The flight cannot change omega_final.** After take-off only internal forces act, so the angular momentum
   about the CoM is fixed; the relock at phi0 is a plastic impact between body and rear frame that keeps it, and
   the relocked robot has the rigid robot's shape. So omega_final = H_takeoff / I_rigid: the EPJ acts only through
-  the stance, by moving the line of action of the ground force relative to the CoM. The paper's in-flight
-  equations (4)-(6) describe how the body's and the leg's rates exchange in the air, not the final rate; the
-  rates at take-off (omega_takeoff_body, omega_takeoff_leg) depend on how the joint force at O loads the body in
-  stance, which the paper's CAD-derived Simscape model resolves with details (contact geometry, stop
-  compliance, the foot) that its text does not give.
-- **Opening sense and compression preload.** With the module and leg light and the foot pinned at G, the ground
-  force's line passes at M_spring / |F| from O. A spring that only resists the opening (tension) moves that line
-  from GO towards the rigid robot's line as the stiffness grows, so omega_final would run monotonically towards
-  the rigid value: it could either suppress the flip or rise with k through zero, not both as the paper shows. A
-  spring preloaded in compression (natural length longer than CD when shut) pushes the EPJ open, the harder and
-  earlier the stiffer it is, so omega_final moves away from the rigid value as k grows: forward flip at low k,
-  zero, backward flip at high k. Above some stiffness the EPJ does not swing shut before landing (`no_relock`),
-  which limits the stiffness range that can be covered. The sense that suppresses the forward flip is clockwise
-  in jumpsim's frame (x forward); the paper's "counter-clockwise moment on the leg" fits if its figures face left.
+  the stance, by letting the body turn against the leg while the ground pushes. Its visible swing in the air,
+  open, widest and pulled shut by the spring, changes the body's and the leg's rates (the paper's Fig. 3(c)),
+  not the final rate.
+- **The sense of the opening.** The prototype's EPJ opens clockwise: in stance the ground force's moment about
+  O turns the leg clockwise against the body (the body pitches up against the leg) and stretches the spring;
+  the leg-stop impact at take-off slows that opening without reversing it, so the EPJ is still opening in the air,
+  is widest there, and is pulled shut by the spring. A counter-clockwise EPJ, as the paper's "counterclockwise
+  moment M_A on the leg" reads in a frame facing right, is pushed onto the switch through the whole stance by
+  that same moment, and opens only at the take-off impact: then the stance is the rigid robot's and omega_final
+  stays the rigid robot's (a least-squares fit of every row with a counter-clockwise tension EPJ ends with
+  omega_final the same with and without the EPJ in every case).
+- **The take-off rates conflict with the paper's own mechanism.** The paper's leg at +29.99 rad/s and body at
+  -0.02 rad/s at take-off is a counter-clockwise rate of the leg against the body of 30 rad/s. On a clockwise EPJ
+  that is closing at take-off, so its widest opening would be in stance, not in the air; on a counter-clockwise
+  one it is opening, but that sense cannot suppress the flip (above). The paper's aerial model says the same
+  from the other side: with both mechanisms' rates positive or near zero at take-off, Eqs. 4-6 conserve
+  J_A omega_A + J_B omega_B and cannot end at a negative omega_end. The fit keeps the mechanism and pays with
+  the leg's rate row (its residual in the calibration table).
+- **The stiffness trend has the other sign.** A tension spring resists the opening: the stiffer it is, the less
+  the EPJ opens in stance and the closer the robot comes to the rigid one, so omega_final falls with the
+  stiffness (Fig. 5 above). The paper has it rise through zero at 1566 N/m to a backward flip above it, which
+  needs a spring that helps the opening the harder the stiffer it is: a spring in compression, the mechanism of
+  `configs/alternatives/prototype_compression.json`. With tension the crossing near 1566 N/m is one from a
+  backward flip below it to a forward flip above it.
 - **Moving O moves only the axis (`epj.module_origin`).** The paper's Fig. 4 has the joint position change
   omega_final little without the EPJ. If moving O moves the rear frame, the leg and the foot (jumpsim's default),
   the rigid robot itself changes: a small shift of the foot across the thrust line changes its spin a lot.
   In a CAD-derived multibody model moving a revolute joint moves its frames, not the parts; `module_origin`
   models that (O is only the axis, the spring's C and D move with it, no mass moves). The signs of the Fig. 4
-  trends follow from the line through G and O: O forward flattens it (omega_final rises with x), O up steepens
-  it (falls with y); the zero crossings are where it passes through the CoM.
-- **The baseline against the crossings.** The paper gives the baseline's omega_final (-0.37 rad/s) and the three
-  zero crossings around that baseline, but not the baseline's stiffness or joint position, so the calibration fits
-  them. A baseline at -0.37 rad/s must then lie far enough from each crossing for omega_final to change by
-  0.37 rad/s, and moving it changes its take-off rates and heights too; when the fit prefers a baseline close to
-  the crossings, the -0.37 row is the price (its term in the calibration's residuals says how much). The fits up
-  to session 11's paid it, and the body's take-off rate with it, while they pressed on three geometric bounds
-  (phi0, l_oc and the tibia's CoM); with those widened the fit meets both. Cases that
-  only ask omega_final = 0 at the crossings could be met by an omega_final that stays near zero everywhere; the
-  one-sided cases beyond each crossing (a backward flip) keep the crossings real.
+  trends are the paper's: O forward makes the EPJ turn the robot backward (omega_final rises with x), O up
+  forward (falls with y).
 - **Distance is where the CoM is at the first touch, so it depends on the landing pitch.** jump_distance is the
-  CoM's travel until the first outline point reaches the ground; a robot that lands steeply (nose down or tail
-  down, near vertical) touches with its CoM high and early, one that lands flat touches later and further on.
-  Over the stiffness sweep the EPJ robot lands from steeply nose-down (low stiffness, still flipping forward)
-  through flat (near the zero crossing) to tail-down (high stiffness), so its distance peaks near the crossing
-  and dips beyond it (the landing-pitch figures), as the paper itself warns for a robot that lands leaning back.
-  The rigid robot has turned on past the vertical when it lands. So where the EPJ robot still flips forward, at
-  the low stiffnesses, its distance can fall short of the rigid robot's even though it leaves the ground with a
-  little more kinetic energy; the calibration asks for the distance only at the baseline.
-- **The zero crossings in x and y** are tied to the CoM position and the leg's geometry, which the paper does not
-  give: a calibration that fits the one-jump rows does not pin where the line through G and O passes through the
-  CoM, so these rows are the most sensitive to the reconstructed geometry.
-- **The EPJ barely opens, and what limits it.** In the calibrated jumps the module turns relative to the body by
-  a fraction of a degree between release and relock (the generated facts above): the fit uses the EPJ as a brief
-  release of the body from the leg's thrust line in the last fraction of a millisecond of stance, not as the
-  visible swing of the paper's Fig. 1(d). Above the relock limit the module does not come back; without a limit
-  on the opening it then swings most of a turn, through where the body is, for the whole flight (thousands of
-  integrator steps, which made such points cost ~100 jumps each in the sweeps). The paper gives no range, so the
-  prototype's opening stop is an assumption, placed beyond what the baseline jump and the one-parameter sweeps
-  reach (a few points of the three-dimensional grid that swung further and came back later now stay on it): a
-  module that reaches it comes to rest on it, the robot is rigid from there (a closed-form flight), and the point
-  stays `no_relock`."""
+  CoM's travel until the first outline point reaches the ground; a robot that lands steeply touches with its CoM
+  high and early, one that lands flat touches later and further on, as the paper itself warns for a robot that
+  lands leaning back.
+- **The compression alternative.** `configs/alternatives/prototype_compression.json` meets every row of the
+  table with a spring preloaded in compression, released late in the stance, that opens the EPJ a fraction of a
+  degree and relocks it a fraction of a millisecond after take-off: almost all of its effect is the leg-stop
+  impact on a briefly free module. It matches the paper's numbers by a mechanism the paper's text contradicts
+  (a spring that pushes, no visible swing, no pull shut in the air), so it is kept only to compare against;
+  `jumpsim optimize configs/alternatives/calibrate_prototype_compression.json` refits it."""
 
 
 def nearest_axis(sweep, axis, value):
@@ -1283,6 +1345,8 @@ def main(argv=None):
     epj_rows = _rows(res("run_epj.csv"))
     ctx["mechanism"] = mechanism_checks(model, runs.get("epj"), epj_rows)
     ctx["aerial"] = aerial_model(model, runs.get("epj"), epj_rows)
+    ctx["crossings"] = crossing_checks(model, {c: read_json(res(f"run_{c}.json"), missing) for c in CROSSING_SET})
+    ctx["relocks"] = relock_counts(sweeps)
     if a.calibration:
         ctx["calibration"] = calibration_text(read_json(a.calibration, missing), model)
 
@@ -1304,6 +1368,8 @@ def main(argv=None):
         "epj_opening": ctx["opening"],
         "mechanism": ctx["mechanism"],
         "aerial_model": ctx["aerial"],
+        "crossing_jumps": ctx["crossings"],
+        "relocks": ctx["relocks"],
         "statuses": {n: s.statuses() for n, s in sweeps.items() if s.ok()},
     }
     with open(a.json, "w", encoding="utf-8") as f:

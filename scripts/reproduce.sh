@@ -15,7 +15,8 @@ Reproduces the seed paper (Li et al., EPJ) with jumpsim, from any working direct
      -> results/calibrate_prototype.json and the fitted model results/calibrate_prototype.model.json
      (configs/prototype.json is NOT replaced; the report compares the fit with it)
   1. the jump with and without the EPJ: jumpsim run configs/prototype.json --json --trajectory
-     -> results/run_epj.{json,csv}, results/run_no_epj.{json,csv}
+     -> results/run_epj.{json,csv}, results/run_no_epj.{json,csv}; and at the paper's three zero
+     crossings (one value each) -> results/run_k_zero.json, run_x_zero.json, run_y_zero.json
   2. the sweeps configs/sweep_stiffness.json, sweep_joint_x.json, sweep_joint_y.json,
      sweep_grid_xyk.json, robustness.json -> results/<study>.csv and .csv.json (manifests)
   3. the zero crossings configs/zero_stiffness.json, zero_joint_x.json, zero_joint_y.json
@@ -85,6 +86,10 @@ fi
 step "1. the jump with and without the EPJ"
 "$jumpsim" run "$model" --json --trajectory results/run_epj.csv >results/run_epj.json
 "$jumpsim" run "$model" --set /epj/enabled=false --json --trajectory results/run_no_epj.csv >results/run_no_epj.json
+# the baseline with one value at each of the paper's zero crossings (the report checks their EPJ)
+"$jumpsim" run "$model" --set /epj/stiffness=1566 --json >results/run_k_zero.json
+"$jumpsim" run "$model" --set /epj/joint_x=0.03035 --json >results/run_x_zero.json
+"$jumpsim" run "$model" --set /epj/joint_y=0.0037 --json >results/run_y_zero.json
 
 step "2. sweeps"
 for s in sweep_stiffness sweep_joint_x sweep_joint_y sweep_grid_xyk robustness; do

@@ -23,6 +23,8 @@ double no_flip(const Result& r) {
 // after take-off its opening is widest (> 0: phi passes its maximum in the air), in s.
 double epj_air_time(const Result& r) { return r.t_relock - r.t_takeoff; }
 double epj_widest_after_takeoff(const Result& r) { return r.t_epj_max_opening - r.t_takeoff; }
+// When the switch releases, as a fraction of the stance (0: at the start of the jump, 1: at take-off).
+double epj_release_fraction(const Result& r) { return r.t_release / r.t_takeoff; }
 
 #define JUMPSIM_FIELD(f) OutputField{#f, OutputKind::number, [](const Result& r) { return static_cast<double>(r.f); }}
 
@@ -48,6 +50,7 @@ const std::vector<OutputField>& output_fields() {
       JUMPSIM_FIELD(epj_rate_takeoff),
       OutputField{"epj_air_time", OutputKind::number, epj_air_time},
       OutputField{"epj_widest_after_takeoff", OutputKind::number, epj_widest_after_takeoff},
+      OutputField{"epj_release_fraction", OutputKind::number, epj_release_fraction},
       JUMPSIM_FIELD(angular_momentum_takeoff),
       JUMPSIM_FIELD(energy_stored),
       JUMPSIM_FIELD(energy_kinetic_takeoff),

@@ -16,6 +16,7 @@ std::string source_path(const std::string& relative) { return std::string(JUMPSI
 nlohmann::json read_document(const std::string& relative) { return read_json_file(source_path(relative)); }
 
 nlohmann::json prototype_document() { return read_document("configs/prototype.json"); }
+nlohmann::json compression_prototype_document() { return read_document("configs/alternatives/prototype_compression.json"); }
 
 Model model_from(const nlohmann::json& document, const std::string& name) { return load_model(document, name); }
 

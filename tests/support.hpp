@@ -14,6 +14,11 @@ namespace jumpsim::test {
 std::string source_path(const std::string& relative);  // path inside the repository
 nlohmann::json read_document(const std::string& relative);
 nlohmann::json prototype_document();
+// configs/alternatives/prototype_compression.json: a committed model that the engine tests written
+// on it keep using (a spring preloaded in compression: stiff springs throw the module onto its
+// opening stop, no_relock, failed scan points), while configs/prototype.json changes with each
+// calibration.
+nlohmann::json compression_prototype_document();
 Model model_from(const nlohmann::json& document, const std::string& name = "test.json");
 // A 2 kg, 20 cm x 10 cm box standing on its foot, a point of its bottom edge 2 cm right of
 // its centre; its outline corners are its contacts.

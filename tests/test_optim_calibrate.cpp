@@ -23,7 +23,7 @@ using test::slurp;
 using test::TempDir;
 
 json prototype_with(const std::vector<Override>& set) {
-  json doc = test::prototype_document();
+  json doc = test::compression_prototype_document();
   for (const Override& o : set) apply_override(doc, o, "prototype.json");
   return doc;
 }
@@ -32,7 +32,7 @@ Result result_of(const json& doc) { return simulate(load_model(doc, "prototype.j
 
 // A calibrate study next to a copy of the prototype; history and fitted model in the folder.
 std::string write_study(const TempDir& dir, json optimize) {
-  dir.write("prototype.json", test::prototype_document().dump(2));
+  dir.write("prototype.json", test::compression_prototype_document().dump(2));
   optimize["mode"] = "calibrate";
   const json s = {{"model", "prototype.json"},
                   {"optimize", std::move(optimize)},
@@ -44,7 +44,7 @@ json run_study(const std::string& path, optim::RunSettings settings = {}) {
   return optim::run_optimize_study(optim::load_optimize_study(path), settings);
 }
 
-double k0() { return test::prototype_document()["epj"]["stiffness"]; }
+double k0() { return test::compression_prototype_document()["epj"]["stiffness"]; }
 
 json stiffness_parameter(double lo, double hi, double start) {
   return {{"name", "k"}, {"param", "/epj/stiffness"}, {"bounds", {lo, hi}}, {"start", start}};
@@ -102,7 +102,7 @@ TEST(Calibrate, LeastSquaresRecoversKnownParametersWithABoundActive) {
   // Targets made with known values: the EPJ stiffness x 1.06, the drive spring x 0.95 and the
   // joint's y at the prototype's own value, which is the lower bound of its range. From a
   // perturbed start the fit returns the first two and ends on the bound for the third.
-  const json base = test::prototype_document();
+  const json base = test::compression_prototype_document();
   const double d0 = base["torsion_springs"][0]["stiffness"], y0 = base["epj"]["joint_y"];
   const double k_true = 1.06 * k0(), d_true = 0.95 * d0;
   const json truth = prototype_with({{"/epj/stiffness", k_true}, {"/torsion_springs/0/stiffness", d_true}});
@@ -200,7 +200,7 @@ TEST(Calibrate, FailedSimulationsInJacobiansAndStepsAreSurvivedAndCounted) {
 }
 
 TEST(Calibrate, LeastSquaresIsTheSameForAnyThreadCountAndRun) {
-  const json base = test::prototype_document();
+  const json base = test::compression_prototype_document();
   const double d0 = base["torsion_springs"][0]["stiffness"];
   TempDir dir;
   const std::string path = write_study(

@@ -24,14 +24,14 @@ using test::TempDir;
 
 // A study next to a copy of the prototype, outputs in the same folder.
 std::string write_study(const TempDir& dir, json optimize, json output = nullptr) {
-  dir.write("prototype.json", test::prototype_document().dump(2));
+  dir.write("prototype.json", test::compression_prototype_document().dump(2));
   json s = {{"model", "prototype.json"}, {"optimize", std::move(optimize)}};
   if (!output.is_null()) s["output"] = std::move(output);
   return dir.write("study.json", s.dump(2));
 }
 
 Result result_at(const std::vector<Override>& set) {
-  json doc = test::prototype_document();
+  json doc = test::compression_prototype_document();
   for (const Override& o : set) apply_override(doc, o, "prototype.json");
   return simulate(load_model(doc, "prototype.json"));
 }
@@ -97,7 +97,7 @@ TEST(OptimCli, TraceWritesACurveOfRoots) {
   // The prototype's joint x, 1 mm forward (both with a crossing in 300..4000 N/m: the calibrated
   // prototype's baseline lies between its crossings) and 8 mm back, where omega_final stays below
   // zero for every stiffness that relocks.
-  const double x0 = test::prototype_document()["epj"]["joint_x"], x1 = x0 + 0.001, x_none = x0 - 0.008;
+  const double x0 = test::compression_prototype_document()["epj"]["joint_x"], x1 = x0 + 0.001, x_none = x0 - 0.008;
   TempDir dir;
   const std::string study = write_study(dir,
                                         {{"mode", "zero_crossing"}, {"param", "/epj/stiffness"}, {"bounds", {300, 4000}},
@@ -151,7 +151,7 @@ TEST(OptimCli, MaximiseUnderAConstraint) {
   const double k = best["parameters"]["k"], omega = best["result"]["omega_final"];
   EXPECT_GT(std::abs(omega), 0.045);
   const double into_band = omega < 0 ? k + 10 : k - 10;  // omega_final rises with k
-  const Result inside = simulate(load_model(test::with(test::prototype_document(), "/epj/stiffness", into_band), "p"));
+  const Result inside = simulate(load_model(test::with(test::compression_prototype_document(), "/epj/stiffness", into_band), "p"));
   ASSERT_EQ(inside.status, Status::ok);
   EXPECT_LT(std::abs(inside.omega_final), std::abs(omega));
   EXPECT_LT(inside.jump_distance, best["result"]["jump_distance"].get<double>());
@@ -166,7 +166,7 @@ TEST(OptimCli, MaximiseUnderAConstraint) {
 TEST(OptimCli, CalibrationRecoversKnownParametersFromAPerturbedStart) {
   // Targets generated with known values (the prototype's EPJ stiffness and drive spring
   // x 1.08 and x 0.92), with and without the EPJ; the fit starts from x 0.92 and x 1.08.
-  json doc = test::prototype_document();
+  json doc = test::compression_prototype_document();
   const double k0 = doc["epj"]["stiffness"], d0 = doc["torsion_springs"][0]["stiffness"];
   const double k_true = 1.08 * k0, d_true = 0.92 * d0;
   const std::vector<Override> truth{{"/epj/stiffness", k_true}, {"/torsion_springs/0/stiffness", d_true}};
@@ -238,7 +238,7 @@ TEST(OptimCli, BadStudiesExitTwoWithOneLine) {
 }
 
 TEST(OptimEvaluate, BatchInOrderWithStatusesAndSameForAnyThreads) {
-  const json doc = test::prototype_document();
+  const json doc = test::compression_prototype_document();
   const sweep::PointEvaluator ev(doc, "prototype.json");
   // Two stiffnesses around the prototype's (both relock), a negative one, a far too stiff one.
   const double k0 = doc["epj"]["stiffness"], k_lo = 0.9 * k0, k_hi = 1.1 * k0;
@@ -267,7 +267,7 @@ TEST(OptimEvaluate, BatchInOrderWithStatusesAndSameForAnyThreads) {
 }
 
 TEST(OptimEvaluate, AThrowingSimulationIsAnInternalErrorResult) {
-  const sweep::PointEvaluator ev(test::prototype_document(), "prototype.json", [](const Model&) -> Result { throw std::runtime_error("bug"); });
+  const sweep::PointEvaluator ev(test::compression_prototype_document(), "prototype.json", [](const Model&) -> Result { throw std::runtime_error("bug"); });
   const sweep::PointResult r = ev.evaluate(sweep::PointValues{});
   EXPECT_EQ(r.status, sweep::kInternalError);
   EXPECT_EQ(r.message, "bug");

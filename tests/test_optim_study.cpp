@@ -32,7 +32,7 @@ json calibrate_block() {
 struct StudyFiles {
   TempDir dir;
   std::string write(const json& study) {
-    dir.write("prototype.json", test::prototype_document().dump());
+    dir.write("prototype.json", test::compression_prototype_document().dump());
     json s = study;
     if (!s.contains("model")) s["model"] = "prototype.json";
     const std::string mode = s.contains("optimize") && s["optimize"].is_object() ? s["optimize"].value("mode", "") : "";
@@ -84,7 +84,7 @@ TEST(OptimStudy, SearchDefaultsAndStart) {
   ASSERT_EQ(s.minimize.constraints.size(), 2u);    // abs_max: two one-sided constraints
   EXPECT_EQ(s.minimize.constraints[0].text, "omega_final <= 0.05");
   EXPECT_EQ(s.minimize.constraints[1].text, "omega_final >= -0.05");
-  EXPECT_EQ(s.search.parameters[0].start, test::prototype_document()["epj"]["stiffness"].get<double>());  // the model's value (inside the bounds)
+  EXPECT_EQ(s.search.parameters[0].start, test::compression_prototype_document()["epj"]["stiffness"].get<double>());  // the model's value (inside the bounds)
   EXPECT_EQ(s.search.starts, 1u);
   EXPECT_EQ(s.search.stop.maxeval, 200);
 }

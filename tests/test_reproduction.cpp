@@ -143,6 +143,42 @@ TEST(Reproduction, TheMechanismChecksAreWhatTheJumpGives) {
   }
 }
 
+// Issue 19: the prototype's EPJ works as the paper describes it (Sec. II-A): released at the start
+// of the jump, opened while its spring is stretched, pulled shut by the spring in the air, where the
+// switch relocks. Each of those checks of the report's mechanism section (issue 19's checks 1-3) must
+// hold on a fresh jump; where the spring's end C sits (check 5) is reported, not required here.
+TEST(Reproduction, ThePrototypesEpjWorksAsThePapersDoes) {
+  const Model m = load_model(test::prototype_document(), "prototype.json");
+  const Result r = simulate(m);
+  ASSERT_EQ(r.status, Status::ok) << r.message;
+  const std::map<std::string, bool> verdict = mechanism_verdicts(m, r);
+  for (const char* name : {"tension", "widest opening", "open in the air", "widest in the air", "relocks while closing",
+                           "no EPJ stop", "release"})
+    EXPECT_TRUE(verdict.at(name)) << name;
+  EXPECT_GT(r.epj_preload, 0) << "the spring is in tension while shut";
+  EXPECT_GE(r.t_relock - r.t_takeoff, 0.010);
+}
+
+// At each of the paper's three zero crossings (one value moved from the baseline) the EPJ reaches
+// no stop and relocks in the air, as in the report's table beside the mechanism checks.
+TEST(Reproduction, AtThePapersZeroCrossingsTheEpjRelocksInTheAirOnNoStop) {
+  const json doc = test::prototype_document();
+  const json& reported = report().at("crossing_jumps");
+  ASSERT_EQ(reported.size(), 3u);
+  for (const json& c : reported) {
+    sweep::PointValues v{{c.at("param").get<std::string>(), c.at("value")}};
+    const Model m = sweep::point_model(doc, v, "prototype.json");
+    const Result r = simulate(m);
+    const std::string name = c.at("case");
+    ASSERT_EQ(r.status, Status::ok) << name << ": " << r.message;
+    const std::map<std::string, bool> verdict = mechanism_verdicts(m, r);
+    EXPECT_TRUE(verdict.at("no EPJ stop")) << name;
+    EXPECT_TRUE(std::isfinite(r.t_relock) && r.t_relock >= r.t_takeoff) << name << ": relocks in the air";
+    EXPECT_EQ(c.at("relocks_in_air").get<bool>(), std::isfinite(r.t_relock) && r.t_relock >= r.t_takeoff) << name << kRerun;
+    EXPECT_TRUE(c.at("stops").empty()) << name << kRerun;
+  }
+}
+
 // Rows 1-8: one jump with and one without the EPJ.
 TEST(Reproduction, OneJumpRowsStayWhereTheReportSays) {
   std::map<std::string, Result> by_case;

@@ -914,11 +914,10 @@ TEST_P(Prototype, FlightConservesMomentum) {
   if (!check_flight_momentum(*tight.model, tight.out.trajectory, 1e-9, *this)) GTEST_SKIP() << "no flight phase: " << describe();
 }
 
-// At the model's own tolerances, 1e-8: the defaults hold 1e-9 where the EPJ relocks within a
-// fraction of a millisecond of take-off, and 4.9e-9 in the opening_stop variant, whose module
-// swings open for 2.6 ms of integrated flight before it reaches its stop (the calibration of 2026-12-16;
-// atol_velocity 3e-9 instead of 1e-8 would hold 1e-9 there at 27 % more steps for the
-// prototype's jump). The 1e-9 of the physics is the test above, at tighter tolerances.
+// At the model's own tolerances, 1e-8. The prototype's EPJ is open for tens of milliseconds of
+// integrated flight, so it runs at atol_velocity 1e-9 (at the default 1e-8 its flight drifts by
+// 4e-8 of the terms; 1e-9 costs 14 % more steps and holds about 3e-9). The 1e-9 of the physics
+// is the test above, at tighter tolerances.
 TEST_P(Prototype, FlightConservesMomentumAtTheModelTolerances) {
   SCOPED_TRACE(describe());
   if (!check_flight_momentum(model(), trajectory(), 1e-8, *this))
@@ -1013,7 +1012,7 @@ INSTANTIATE_TEST_SUITE_P(Variants, Prototype,
 // the edge of relocking, where the status turns on the last digits).
 const json& no_relock_prototype() {
   static const json doc = [] {
-    const json base = test::without_opening_stops(test::prototype_document());
+    const json base = test::without_opening_stops(test::compression_prototype_document());
     const double k0 = base["epj"]["stiffness"].get<double>();
     auto with_factor = [&](double factor) {
       json d = base;
@@ -1072,11 +1071,13 @@ TEST(Simulate, TheModuleRestsOnAnEpjOpeningStopAndTheFlightIsRigid) {
   EXPECT_LT(r.steps, open.steps / 10);
 }
 
-// The calibrated prototype's own opening stop does that for the module that does not come back.
+// The calibrated prototype's own opening stop does that for the module that does not come back:
+// with O 10 mm forward of the baseline the stance swings the EPJ open to the stop (the joint-x
+// sweep's no_relock points).
 TEST(Simulate, ThePrototypesOpeningStopHoldsAModuleThatDoesNotComeBack) {
   json doc = test::prototype_document();
   ASSERT_NE(doc.dump(), test::without_opening_stops(doc).dump()) << "configs/prototype.json has no stop on the EPJ's opening";
-  doc["epj"]["stiffness"] = no_relock_prototype()["epj"]["stiffness"];
+  doc["epj"]["joint_x"] = doc["epj"]["joint_x"].get<double>() + 0.010;
   const Result r = simulate(model_from(doc));
   EXPECT_EQ(r.status, Status::no_relock) << r.message;
   EXPECT_NE(find_event(r, "rigid"), nullptr);
@@ -1147,7 +1148,7 @@ TEST(Simulate, TheStepLimitsEndARunAsATimeout) {
   EXPECT_NE(total.message.find("solver.max_total_steps"), std::string::npos) << total.message;
   // A geometry that makes CVODE creep (an OD of 1e12 m: steps of ~1e-19 s) ends at the limit
   // instead of running for ever.
-  const Result creep = simulate(model_from(test::with(test::prototype_document(), "/epj/l_od", 1e12)));
+  const Result creep = simulate(model_from(test::with(test::compression_prototype_document(), "/epj/l_od", 1e12)));
   EXPECT_EQ(creep.status, Status::timeout);
   EXPECT_LE(creep.steps, 200000 + plain.steps);  // the limit in the creeping phase, the phases before it
   // The limits are read and checked like every solver key.
