@@ -2,6 +2,7 @@
 // simulation is a result (exit 0) with its status; any other exception is a bug, reported
 // in one line with exit 3. An interrupted sweep or minimize / maximize / calibrate study
 // (SIGINT, SIGTERM) writes what it has and exits 130.
+#include "cli/commands.hpp"
 #include "core/load.hpp"
 #include "core/outputs.hpp"
 #include "core/simulate.hpp"
@@ -232,11 +233,19 @@ int main(int argc, char** argv) {
   run->add_flag("--json", json, "print the result as one JSON object");
   run->add_option("--trajectory", trajectory, "write the trajectory to this CSV file");
 
-  std::string validate_path;
-  std::vector<std::string> validate_sets;
-  auto* validate = app.add_subcommand("validate", "load, check and assemble MODEL.json (exit 0 or 2)");
-  validate->add_option("model", validate_path, "model file (JSON)")->required();
-  validate->add_option("--set", validate_sets, "override a model value: /json/pointer=VALUE");
+  jumpsim::cli::ValidateArgs validate_args;
+  auto* validate = app.add_subcommand("validate", "load, check and assemble MODEL.json, or check STUDY.json (exit 0 or 2)");
+  validate->add_option("file", validate_args.file, "model or study file (JSON)")->required();
+  validate->add_option("--set", validate_args.sets, "override a model value: /json/pointer=VALUE");
+  auto* pose_flag = validate->add_flag("--pose", validate_args.pose, "print the assembled crouch (world frame)");
+  validate->add_flag("--json", validate_args.json, "with --pose: the pose as one JSON object")->needs(pose_flag);
+
+  std::string init_template, init_path;
+  auto* init = app.add_subcommand("init", "write a starter model FILE (never over an existing file)");
+  init->add_option("--template", init_template, "hopper (two links, no EPJ) or epj (a small EPJ robot)")
+      ->required()
+      ->check(CLI::IsMember(jumpsim::cli::template_names()));
+  init->add_option("file", init_path, "model file to create")->required();
 
   SweepArgs sweep_args;
   auto* sweep = app.add_subcommand("sweep", "run the parameter study STUDY.json into a CSV (rows in index order) and its manifest");
@@ -275,12 +284,8 @@ int main(int argc, char** argv) {
     if (*sweep) return sweep_command(sweep_args, threads_option->count() > 0);
     if (*merge) return merge_command(merge_out, merge_inputs);
     if (*optimize) return optimize_command(optimize_args, optimize_threads->count() > 0);
-    if (*validate) {
-      const jumpsim::Model m = jumpsim::load_model_file(validate_path, parse_overrides(validate_sets, validate_path));
-      std::cout << validate_path << ": ok (" << m.bodies.size() << " bodies, " << m.joints.size() << " joints, "
-                << m.contacts.size() << " contact points)\n";
-      return 0;
-    }
+    if (*validate) return jumpsim::cli::validate_command(validate_args);
+    if (*init) return jumpsim::cli::init_command(init_template, init_path);
   } catch (const jumpsim::InputError& e) {
     std::cerr << one_line(e.what()) << "\n";
     return kExitUserError;

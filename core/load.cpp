@@ -84,7 +84,11 @@ json read_json_file(const std::string& path) {
   if (!in) throw InputError(path, "", "cannot open file");
   ParsePosition where;
   try {
-    return json::parse(in, [&where](int, json::parse_event_t event, json& parsed) { return where.on(event, parsed), true; });
+    // Comments (// and /* */) are allowed, so that a model or study can explain itself.
+    constexpr bool allow_exceptions = true, ignore_comments = true;
+    return json::parse(
+        in, [&where](int, json::parse_event_t event, json& parsed) { return where.on(event, parsed), true; }, allow_exceptions,
+        ignore_comments);
   } catch (const DuplicateKey& d) {
     throw InputError(path, where.pointer(), "duplicate key '" + d.key + "': an object names each key once (the later value would silently win)");
   } catch (const json::out_of_range& e) {  // nlohmann refuses a literal that overflows a double

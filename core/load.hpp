@@ -24,7 +24,8 @@ class InputError : public std::runtime_error {
   std::string file_, pointer_, detail_;
 };
 
-// Parses a JSON file; a missing file or a syntax error is an InputError.
+// Parses a JSON file, comments (// and /* */) allowed; a missing file or a syntax error is an
+// InputError.
 nlohmann::json read_json_file(const std::string& path);
 
 // One "--set /pointer=VALUE": the pointer must name an existing value, VALUE is JSON.

@@ -101,7 +101,7 @@ TrajectoryWriter::TrajectoryWriter(std::ostream& out, const Model& m) : out_(out
   out_ << "t,phase";
   for (const Body& b : m.bodies)
     for (const char* c : {"x", "y", "theta", "vx", "vy", "omega"}) out_ << "," << b.name << "." << c;
-  out_ << ",com_x,com_y,com_vx,com_vy,phi,ground_fx,ground_fy,spring_force,energy,angular_momentum";
+  out_ << ",com_x,com_y,com_vx,com_vy,phi,ground_fx,ground_fy,spring_force,spring_length,energy,angular_momentum";
   for (const Body& b : m.bodies)
     for (const NamedPoint& p : b.points) out_ << "," << b.name << "." << p.name << ".x," << b.name << "." << p.name << ".y";
   out_ << "\n";
@@ -124,6 +124,7 @@ void TrajectoryWriter::write(const Sample& s) {
   put(s.ground_reaction.x());
   put(s.ground_reaction.y());
   put(s.spring_force);
+  put(s.spring_length);
   put(s.energy);
   put(s.angular_momentum);
   for (std::size_t b = 0; b < model_.bodies.size(); ++b)

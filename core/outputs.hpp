@@ -74,6 +74,7 @@ struct Sample {
   double phi = 0;
   Vec2 ground_reaction = Vec2::Zero();  // N, on the foot (zero once it is off the ground)
   double spring_force = 0;              // N, EPJ spring tension
+  double spring_length = kNaN;          // m, EPJ spring length CD (NaN without an EPJ)
   double energy = 0;                    // J, kinetic + gravity + elastic
   double angular_momentum = 0;          // kg m^2/s about the CoM
 };

@@ -277,7 +277,11 @@ void Run::sample(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v, b
   s.phi = epj_phi(m_, q);
   if (ws_.mode.foot_pinned && solve_dynamics(ws_, q, v))
     s.ground_reaction = ws_.lambda.segment<2>(ws_.layout.foot_row);
-  s.spring_force = epj_spring(m_, q, v).tension;
+  if (m_.has_epj()) {
+    const SpringState spring = epj_spring(m_, q, v);
+    s.spring_force = spring.tension;
+    s.spring_length = spring.length;
+  }
   s.energy = energy(m_, q, v).total();
   opt_.trajectory->write(s);
 }

@@ -12,7 +12,15 @@ Panels, one row per trajectory (give two, e.g. with and without the EPJ, to comp
             the path of every named point (hip, knee, foot, O, ...) (Fig. 3(b)/(e))
   omega     every body's angular velocity against time, events marked, the stance phase
             shaded, a zero line (Fig. 3(c)/(f))
---kind all (the default) draws the three side by side.
+  epj       the EPJ at work: its angle phi(t) against phi0 (where the switch shuts it) and
+            the spring's length against its natural length (above it, the spring pulls the
+            joint shut; below it, it pushes it open), over the time the EPJ is open
+--kind all (the default) draws them together (epj only for a trajectory with an EPJ).
+
+--animate OUT.gif (or .mp4) writes an animation of the first trajectory instead: the robot
+drawn from its outlines at every frame, its CoM path so far and the time. GIF needs Debian's
+python3-pil (scripts/deps.sh), MP4 needs ffmpeg. --slowdown 10 (the default) plays one
+second of the jump in ten.
 
 Bodies are drawn from the model's outline polygons (--model MODEL.json, the file given to
 `jumpsim run`): outlines are in each body's frame, and a body's world pose in the CSV is its
@@ -28,6 +36,8 @@ Examples:
   /usr/bin/python3 scripts/plot_trajectory.py with.csv without.csv --model configs/prototype.json \\
       --label "with EPJ" --label "without EPJ" --out fig3.png
   /usr/bin/python3 scripts/plot_trajectory.py t.csv --model configs/prototype.json --kind omega --bodies body,rear_frame
+  /usr/bin/python3 scripts/plot_trajectory.py t.csv --model configs/prototype.json --kind epj --out epj.png
+  /usr/bin/python3 scripts/plot_trajectory.py t.csv --model configs/prototype.json --animate jump.gif
 
 Exit 0 on success, 2 for bad input (one line on stderr).
 """
@@ -37,7 +47,11 @@ import csv
 import json
 import math
 import os
+import shutil
 import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import jsonc  # noqa: E402  (beside this script: JSON with comments, as jumpsim reads it)
 
 PROG = "plot_trajectory.py"
 
@@ -179,18 +193,21 @@ class Geometry:
     def __init__(self, model_path, traj):
         self.shapes = {}
         self.names = {}
+        self.natural_length = None  # m, the EPJ spring's, when the model has an EPJ
         if model_path:
             if not os.path.isfile(model_path):
                 raise InputError(f"{model_path}: no such file")
             try:
-                with open(model_path, encoding="utf-8") as f:
-                    model = json.load(f)
+                model = jsonc.load(model_path)
             except ValueError as e:
                 raise InputError(f"{model_path}: not JSON: {e}")
             bodies = model.get("bodies") if isinstance(model, dict) else None
             if not isinstance(bodies, list):
                 raise InputError(f"{model_path}: no 'bodies' list: not a jumpsim model")
             outs = model.get("outputs") or {}
+            epj = model.get("epj")
+            if isinstance(epj, dict) and isinstance(epj.get("natural_length"), (int, float)):
+                self.natural_length = float(epj["natural_length"])
             for role in ("body", "leg"):
                 if isinstance(outs.get(role), str):
                     self.names[outs[role]] = role
@@ -488,6 +505,127 @@ def panel_omega(ax, traj, geo, args, tmax):
     ax.legend(loc=legend_loc, fontsize=7, framealpha=0.85)
 
 
+def has_epj(traj):
+    return "spring_length" in traj.c and bool(np.isfinite(traj.c["spring_length"]).any())
+
+
+def epj_window(traj, tmax):
+    """[t0, t1] around the EPJ's opening: from the start to a little after it last moved from
+    phi0 (and at least to take-off), so that a millisecond's swing is not lost in the flight."""
+    t0, t_end = float(traj.t[0]), float(min(traj.t[-1], tmax))
+    phi = traj.c.get("phi")
+    last = traj.t_takeoff if traj.t_takeoff is not None else t_end
+    if phi is not None and np.isfinite(phi).any():
+        moved = np.isfinite(phi) & (np.abs(phi - phi[np.isfinite(phi)][0]) > 1e-9)
+        if moved.any():
+            last = max(last, float(traj.t[np.nonzero(moved)[0][-1]]))
+    return t0, min(t_end, t0 + 1.25 * (last - t0) + 1e-3)
+
+
+def panel_epj(ax_phi, ax_len, traj, geo, tmax):
+    """phi(t) against phi0, and the spring's length against its natural length."""
+    t0, t1 = epj_window(traj, tmax)
+    sel = (traj.t >= t0) & (traj.t <= t1)
+    t_ms = traj.t[sel] * 1000
+    phi = traj.c.get("phi", np.full(len(traj.t), math.nan))[sel]
+    length = traj.c["spring_length"][sel] * 1000
+    for ax in (ax_phi, ax_len):
+        if traj.t_takeoff is not None and traj.t_takeoff > t0:
+            ax.axvspan(t0 * 1000, min(traj.t_takeoff, t1) * 1000, color="0.9", zorder=0,
+                       label="stance" if ax is ax_phi else None)
+        for te, text in merged_events(traj, t0, t1):
+            ax.axvline(te * 1000, color="0.4", linewidth=0.7, linestyle=":")
+            if ax is ax_len:
+                ax.text(te * 1000, 0.02, " " + text + " ", transform=ax.get_xaxis_transform(), fontsize=6,
+                        va="bottom", ha="right", rotation=90, color="0.25")
+    fin = np.isfinite(phi)
+    phi0 = math.degrees(phi[fin][0]) if fin.any() else None
+    ax_phi.plot(t_ms, np.degrees(phi), color="#9467bd", linewidth=1.6, label="φ, EPJ angle")
+    if phi0 is not None:
+        ax_phi.axhline(phi0, color="black", linestyle="--", linewidth=0.9, label=f"φ0 = {phi0:.2f}° (shut)")
+    ax_phi.set_ylabel("φ (deg)")
+    ax_phi.legend(loc="best", fontsize=6.5, framealpha=0.85)
+    ax_phi.tick_params(labelbottom=False)
+    ax_len.plot(t_ms, length, color="#2ca02c", linewidth=1.6, label="spring length L")
+    if geo.natural_length is not None:
+        l0 = geo.natural_length * 1000
+        ax_len.axhline(l0, color="black", linestyle="--", linewidth=0.9, label=f"natural length L0 = {l0:.2f} mm")
+        lf = np.isfinite(length)
+        ax_len.fill_between(t_ms, length, l0, where=lf & (length > l0), color="#2ca02c", alpha=0.2,
+                            label="L > L0: pulls shut")
+        ax_len.fill_between(t_ms, length, l0, where=lf & (length < l0), color="#d62728", alpha=0.15,
+                            label="L < L0: pushes open")
+    ax_len.set_ylabel("L (mm)")
+    ax_len.set_xlabel("t (ms)")
+    ax_len.set_xlim(t0 * 1000, t1 * 1000)
+    ax_len.legend(loc="best", fontsize=6.5, framealpha=0.85)
+
+
+def write_animation(traj, geo, args, out):
+    """The jump as an animation: the robot at every frame, its CoM path so far, the time."""
+    from matplotlib import animation
+    ext = os.path.splitext(out)[1].lower()
+    if ext == ".gif":
+        try:
+            import PIL  # noqa: F401  (matplotlib's PillowWriter)
+        except ImportError:
+            raise InputError("--animate .gif needs Debian's python3-pil (scripts/deps.sh)")
+        writer = animation.PillowWriter(fps=args.fps)
+    elif ext == ".mp4":
+        if not shutil.which("ffmpeg"):
+            raise InputError("--animate .mp4 needs ffmpeg, which is not installed: write a .gif instead")
+        writer = animation.FFMpegWriter(fps=args.fps)
+    else:
+        raise InputError(f"--animate {out}: expected a .gif or .mp4 file")
+    if args.fps < 1 or args.slowdown <= 0:
+        raise InputError("--fps: at least 1; --slowdown: positive")
+    t0, t1 = float(traj.t[0]), float(traj.t[-1])
+    if args.tmax is not None:
+        t1 = min(t1, args.tmax)
+    frames = max(2, int(round((t1 - t0) * args.slowdown * args.fps)) + 1)
+    if frames > 5000:
+        raise InputError(f"--animate: {frames} frames; lower --slowdown or --fps, or give --tmax")
+    rows = [traj.index_at(t0 + (t1 - t0) * k / (frames - 1)) for k in range(frames)]
+    xs, ys = [], []
+    for i in sorted(set(rows[::max(1, frames // 60)] + [rows[-1]])):
+        for _, p in geo.polygons(traj, i):
+            xs.append(p[:, 0])
+            ys.append(p[:, 1])
+    allx, ally = np.concatenate(xs), np.concatenate(ys)
+    allx, ally = allx[np.isfinite(allx)], ally[np.isfinite(ally)]
+    pad = 0.04 * (allx.max() - allx.min()) + 0.01
+    fig, ax = plt.subplots(figsize=(8, max(2.4, min(6, 8 * (ally.max() + 0.03) / (allx.ptp() + 2 * pad)))))
+    ground(ax, allx.min() - pad, allx.max() + pad)
+    ax.set_xlim(allx.min() - pad, allx.max() + pad)
+    ax.set_ylim(-0.01, ally.max() + 0.02)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    if args.title:
+        ax.set_title(args.title)
+    com, = ax.plot([], [], color="black", linestyle="--", linewidth=0.8, label="CoM path")
+    clock = ax.text(0.01, 0.97, "", transform=ax.transAxes, va="top", fontsize=9, family="monospace")
+    drawn = []
+
+    def frame(k):
+        for a in drawn:
+            a.remove()
+        drawn.clear()
+        i = rows[k]
+        before = set(ax.patches) | set(ax.lines)
+        draw_robot(ax, geo, traj, i, 1.0, 0.85, 5)
+        drawn.extend([a for a in list(ax.patches) + list(ax.lines) if a not in before])
+        if "com_x" in traj.c:
+            com.set_data(traj.c["com_x"][:i + 1], traj.c["com_y"][:i + 1])
+        clock.set_text(f"t = {traj.t[i] * 1000:6.1f} ms  {traj.phase[i]}")
+        return drawn + [com, clock]
+
+    anim = animation.FuncAnimation(fig, frame, frames=frames, blit=False)
+    anim.save(out, writer=writer, dpi=args.dpi)
+    plt.close(fig)
+    return frames
+
+
 class Parser(argparse.ArgumentParser):
     def error(self, message):
         fail(message)
@@ -503,7 +641,7 @@ def main(argv=None):
     p.add_argument("--events", action="append", metavar="RUN.json",
                    help="output of jumpsim run --json, for event names: one per trajectory, in order")
     p.add_argument("--label", action="append", help="row title per trajectory (e.g. 'with EPJ')")
-    p.add_argument("--kind", choices=["all", "sequence", "stance", "omega"], default="all")
+    p.add_argument("--kind", choices=["all", "sequence", "stance", "omega", "epj"], default="all")
     p.add_argument("--snapshots", type=int, default=8, help="snapshots along the jump (default 8)")
     p.add_argument("--stance-snapshots", type=int, default=5, help="snapshots of the take-off stage (default 6)")
     p.add_argument("--at", choices=["even", "events", "both"], default="even",
@@ -515,8 +653,14 @@ def main(argv=None):
     p.add_argument("--tmax", type=float, help="end of the time shown (s; default: the whole run)")
     p.add_argument("--out", "-o", help="PNG to write (default: first CSV with .png)")
     p.add_argument("--title", help="figure title ('' for none)")
-    p.add_argument("--dpi", type=int, default=150)
+    p.add_argument("--dpi", type=int, default=None, help="resolution (default 150; 80 for --animate)")
+    p.add_argument("--animate", metavar="OUT", help="write an animation of the first trajectory (.gif, or .mp4 with ffmpeg)")
+    p.add_argument("--fps", type=int, default=25, help="--animate: frames per second (default 25)")
+    p.add_argument("--slowdown", type=float, default=10.0,
+                   help="--animate: seconds of animation per second of the jump (default 10)")
     args = p.parse_args(argv)
+    if args.dpi is None:
+        args.dpi = 80 if args.animate else 150
     n = len(args.trajectory)
     for flag, vals in (("--model", args.model), ("--events", args.events)):
         if vals and len(vals) not in (1, n) or (flag == "--events" and vals and len(vals) != n):
@@ -547,13 +691,39 @@ def main(argv=None):
             trajs.append(tr)
             geos.append(Geometry(model, tr))
         tmax = args.tmax if args.tmax is not None else math.inf
+        if args.animate:
+            out = args.animate
+            if not os.path.isdir(os.path.dirname(os.path.abspath(out))):
+                raise InputError(f"{out}: no such folder")
+            if any(os.path.exists(x) and os.path.samefile(x, out) for x in args.trajectory + (args.model or [])):
+                raise InputError(f"{out}: is an input; name another file")
+            frames = write_animation(trajs[0], geos[0], args, out)
+            print(f"wrote {out} ({frames} frames at {args.fps} fps)", file=sys.stderr)
+            return 0
+        epj = [has_epj(tr) for tr in trajs]
+        if args.kind == "epj" and not all(epj):
+            raise InputError(f"{trajs[epj.index(False)].path}: no EPJ (no finite spring_length column): "
+                             "a trajectory of a model with an EPJ, written by this jumpsim")
         if args.kind == "all":
-            fig = plt.figure(figsize=(13, 7.6 * n))
-            gs = fig.add_gridspec(2 * n, 2, height_ratios=[1.0, 1.35] * n, width_ratios=[1, 1.15])
+            with_epj = any(epj)
+            fig = plt.figure(figsize=(19 if with_epj else 13, 7.6 * n))
+            gs = fig.add_gridspec(2 * n, 3 if with_epj else 2, height_ratios=[1.0, 1.35] * n,
+                                  width_ratios=[1, 1.15, 1.0] if with_epj else [1, 1.15])
             cells = []
             for r in range(n):
                 cells.append([("sequence", fig.add_subplot(gs[2 * r, :])), ("stance", fig.add_subplot(gs[2 * r + 1, 0])),
                               ("omega", fig.add_subplot(gs[2 * r + 1, 1]))])
+                if with_epj and epj[r]:
+                    sub = gs[2 * r + 1, 2].subgridspec(2, 1, hspace=0.08)
+                    top = fig.add_subplot(sub[0])
+                    cells[r].append(("epj", (top, fig.add_subplot(sub[1], sharex=top))))
+        elif args.kind == "epj":
+            fig = plt.figure(figsize=(6 * n, 5.2))
+            gs = fig.add_gridspec(2, n, hspace=0.08)
+            cells = []
+            for r in range(n):
+                top = fig.add_subplot(gs[0, r])
+                cells.append([("epj", (top, fig.add_subplot(gs[1, r], sharex=top)))])
         elif args.kind == "sequence":
             fig, axs = plt.subplots(n, 1, figsize=(12, 3.4 * n), squeeze=False, sharex=True)
             cells = [[("sequence", axs[r][0])] for r in range(n)]
@@ -562,7 +732,8 @@ def main(argv=None):
                                     sharey=(args.kind == "omega"))
             cells = [[(args.kind, axs[0][r])] for r in range(n)]
         panel = 0
-        names = {"sequence": "jump sequence", "stance": "take-off stage", "omega": "angular velocities"}
+        names = {"sequence": "jump sequence", "stance": "take-off stage", "omega": "angular velocities",
+                 "epj": "the EPJ: angle and spring"}
         for r, (tr, geo) in enumerate(zip(trajs, geos)):
             label = args.label[r] if args.label else os.path.basename(tr.path)
             for kind, ax in cells[r]:
@@ -570,6 +741,9 @@ def main(argv=None):
                     panel_sequence(ax, tr, geo, args, tmax)
                 elif kind == "stance":
                     panel_stance(ax, tr, geo, args)
+                elif kind == "epj":
+                    panel_epj(ax[0], ax[1], tr, geo, tmax)
+                    ax = ax[0]
                 else:
                     panel_omega(ax, tr, geo, args, tmax)
                 ax.set_title(f"({PANEL[panel % 26]}) {label}: {names[kind]}", loc="left")

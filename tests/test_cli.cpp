@@ -388,7 +388,7 @@ TEST(Cli, TrajectoryCsv) {
   EXPECT_EQ(columns.size(), tr.header.size()) << "duplicate columns";
   EXPECT_EQ(tr.header[0], "t");
   EXPECT_EQ(tr.header[1], "phase");
-  std::vector<std::string> expected{"phi", "ground_fx", "ground_fy", "spring_force", "energy", "angular_momentum"};
+  std::vector<std::string> expected{"phi", "ground_fx", "ground_fy", "spring_force", "spring_length", "energy", "angular_momentum"};
   for (const json& b : doc["bodies"]) {
     const std::string name = b["name"];
     for (const char* c : {".x", ".y", ".theta"}) expected.push_back(name + c);

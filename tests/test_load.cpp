@@ -230,6 +230,17 @@ TEST(Load, SyntaxErrorNamesTheFile) {
   EXPECT_TRUE(throws_input_error([&] { load_model_file(empty.path); }, empty.path, "", "invalid JSON"));
 }
 
+TEST(Load, CommentsAreAllowedSoThatAFileCanExplainItself) {
+  const std::string text = "// a model that explains itself\n" +
+                           prototype_text_with_literal("/epj/stiffness", "1500 /* N/m: the EPJ spring */");
+  const TempFile f(text);
+  const Model m = load_model_file(f.path);
+  EXPECT_EQ(m.epj.stiffness, 1500.0);
+  // A comment left open is a syntax error at its value, like any other.
+  const TempFile g(prototype_text_with_literal("/epj/stiffness", "1500 /* never closed"));
+  EXPECT_TRUE(throws_input_error([&] { load_model_file(g.path); }, g.path, "/epj/stiffness", "invalid JSON"));
+}
+
 TEST(Load, ADuplicateKeyIsAnErrorAtItsPointer) {
   // "mass": 0.1188, "mass": -5 would otherwise load as -5 without a word.
   std::string text = prototype_text_with_literal("/bodies/0/mass", "0.1188, \"mass\": -5");

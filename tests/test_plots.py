@@ -106,7 +106,7 @@ def trajectory(folder, name, epj=True):
     head = ["t", "phase"]
     for b in ("body", "leg"):
         head += [f"{b}.{c}" for c in ("x", "y", "theta", "vx", "vy", "omega")]
-    head += ["com_x", "com_y", "com_vx", "com_vy", "phi", "ground_fx", "ground_fy", "spring_force", "energy",
+    head += ["com_x", "com_y", "com_vx", "com_vy", "phi", "ground_fx", "ground_fy", "spring_force", "spring_length", "energy",
              "angular_momentum", "body.nose.x", "body.nose.y", "body.hinge.x", "body.hinge.y",
              "leg.hinge.x", "leg.hinge.y", "leg.foot.x", "leg.foot.y"]
     lines = [",".join(head)]
@@ -139,7 +139,7 @@ def trajectory(folder, name, epj=True):
         nx, ny = world(0.1, 0.0)
         phase = "stance" if stance else ("flight" if t < 0.05 else "rigid_flight")
         vals = [t, phase, bx, by, th, vx, vy, w, lx, ly, lth, vx, vy, w + (25 if stance else 0),
-                bx, by, vx, vy, 1.0 if epj else math.nan, 0.5 if stance else 0, 1.5 if stance else 0, 3.0, 0.7, 1e-4,
+                bx, by, vx, vy, 1.0 if epj else math.nan, 0.5 if stance else 0, 1.5 if stance else 0, 3.0, 0.045 if epj else math.nan, 0.7, 1e-4,
                 nx, ny, hx, hy, hx, hy, fx, fy]
         lines.append(",".join(v if isinstance(v, str) else num(v) for v in vals))
     path = write(os.path.join(folder, name), "\n".join(lines) + "\n")
