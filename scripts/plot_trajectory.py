@@ -49,6 +49,7 @@ import math
 import os
 import shutil
 import sys
+import warnings
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import jsonc  # noqa: E402  (beside this script: JSON with comments, as jumpsim reads it)
@@ -510,15 +511,21 @@ def has_epj(traj):
 
 
 def epj_window(traj, tmax):
-    """[t0, t1] around the EPJ's opening: from the start to a little after it last moved from
-    phi0 (and at least to take-off), so that a millisecond's swing is not lost in the flight."""
+    """[t0, t1] around the EPJ's opening (from a little before it first leaves phi0 to a little
+    after it last moves), so that a millisecond's swing is not lost in the flight; the stance
+    and a little after take-off if it never opens."""
     t0, t_end = float(traj.t[0]), float(min(traj.t[-1], tmax))
     phi = traj.c.get("phi")
-    last = traj.t_takeoff if traj.t_takeoff is not None else t_end
     if phi is not None and np.isfinite(phi).any():
         moved = np.isfinite(phi) & (np.abs(phi - phi[np.isfinite(phi)][0]) > 1e-9)
         if moved.any():
-            last = max(last, float(traj.t[np.nonzero(moved)[0][-1]]))
+            idx = np.nonzero(moved)[0]
+            first, last = float(traj.t[max(0, idx[0] - 1)]), float(traj.t[idx[-1]])
+            if traj.t_takeoff is not None:
+                last = max(last, traj.t_takeoff)
+            margin = max(0.3 * (last - first), 5e-4)
+            return max(t0, first - margin), min(t_end, last + margin)
+    last = traj.t_takeoff if traj.t_takeoff is not None else t_end
     return t0, min(t_end, t0 + 1.25 * (last - t0) + 1e-3)
 
 
@@ -555,6 +562,9 @@ def panel_epj(ax_phi, ax_len, traj, geo, tmax):
                             label="L > L0: pulls shut")
         ax_len.fill_between(t_ms, length, l0, where=lf & (length < l0), color="#d62728", alpha=0.15,
                             label="L < L0: pushes open")
+    if sel.sum() < 12:
+        ax_phi.text(0.01, 0.03, f"only {int(sel.sum())} rows here: for a finer curve run with "
+                                "--set /outputs/trajectory_step=1e-5", transform=ax_phi.transAxes, fontsize=6.5, color="0.3")
     ax_len.set_ylabel("L (mm)")
     ax_len.set_xlabel("t (ms)")
     ax_len.set_xlim(t0 * 1000, t1 * 1000)
@@ -594,7 +604,7 @@ def write_animation(traj, geo, args, out):
     allx, ally = np.concatenate(xs), np.concatenate(ys)
     allx, ally = allx[np.isfinite(allx)], ally[np.isfinite(ally)]
     pad = 0.04 * (allx.max() - allx.min()) + 0.01
-    fig, ax = plt.subplots(figsize=(8, max(2.4, min(6, 8 * (ally.max() + 0.03) / (allx.ptp() + 2 * pad)))))
+    fig, ax = plt.subplots(figsize=(9, max(3.0, min(6, 9 * (ally.max() + 0.03) / (allx.ptp() + 2 * pad)) + 0.8)))
     ground(ax, allx.min() - pad, allx.max() + pad)
     ax.set_xlim(allx.min() - pad, allx.max() + pad)
     ax.set_ylim(-0.01, ally.max() + 0.02)
@@ -603,6 +613,7 @@ def write_animation(traj, geo, args, out):
     ax.set_ylabel("y (m)")
     if args.title:
         ax.set_title(args.title)
+    fig.tight_layout()
     com, = ax.plot([], [], color="black", linestyle="--", linewidth=0.8, label="CoM path")
     clock = ax.text(0.01, 0.97, "", transform=ax.transAxes, va="top", fontsize=9, family="monospace")
     drawn = []
@@ -695,7 +706,8 @@ def main(argv=None):
             out = args.animate
             if not os.path.isdir(os.path.dirname(os.path.abspath(out))):
                 raise InputError(f"{out}: no such folder")
-            if any(os.path.exists(x) and os.path.samefile(x, out) for x in args.trajectory + (args.model or [])):
+            if os.path.exists(out) and any(os.path.exists(x) and os.path.samefile(x, out)
+                                           for x in args.trajectory + (args.model or [])):
                 raise InputError(f"{out}: is an input; name another file")
             frames = write_animation(trajs[0], geos[0], args, out)
             print(f"wrote {out} ({frames} frames at {args.fps} fps)", file=sys.stderr)
@@ -753,7 +765,9 @@ def main(argv=None):
                 ax.yaxis.set_tick_params(labelleft=True)
         if args.title:
             fig.suptitle(args.title)
-        fig.tight_layout()
+        with warnings.catch_warnings():  # the EPJ panel's paired axes: tight_layout still places them well
+            warnings.simplefilter("ignore", UserWarning)
+            fig.tight_layout()
         out = args.out or os.path.splitext(args.trajectory[0])[0] + ".png"
         d = os.path.dirname(os.path.abspath(out))
         if not os.path.isdir(d):

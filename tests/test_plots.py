@@ -1,16 +1,18 @@
 #!/usr/bin/python3
-"""Smoke test of scripts/plot_sweep.py and scripts/plot_trajectory.py (ctest: plots).
+"""Smoke test of scripts/plot_sweep.py, plot_trajectory.py and plot_model.py (ctest: plots).
 
 Run with Debian's /usr/bin/python3 (python3-matplotlib). Writes tiny synthetic sweep CSVs
 (with and without a manifest, with failed rows and nan values), a 2D grid, a trajectory
 CSV with event rows and its model into a temporary folder, runs both scripts on them and
 checks that the PNGs exist and are not blank, that --help works, and that bad input exits 2
-with one line on stderr.
+with one line on stderr. The animation (--animate) is opened and its frames compared, and
+plot_model.py draws the example models from the pose of the jumpsim in $JUMPSIM.
 """
 
 import json
 import math
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -20,6 +22,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 SCRIPTS = os.path.join(os.path.dirname(HERE), "scripts")
 PLOT_SWEEP = os.path.join(SCRIPTS, "plot_sweep.py")
 PLOT_TRAJ = os.path.join(SCRIPTS, "plot_trajectory.py")
+PLOT_MODEL = os.path.join(SCRIPTS, "plot_model.py")
+EXAMPLES = os.path.join(os.path.dirname(HERE), "configs", "examples")
 
 
 def run(script, *args):
@@ -101,8 +105,10 @@ def trajectory(folder, name, epj=True):
         {"name": "leg", "mass": 0.03, "inertia": 1e-6, "com": [0.02, 0.0],
          "points": {"hinge": [0.0, 0.0], "foot": [0.04, 0.0]},
          "outline": ["hinge", "foot"]}],  # vertices by point name, as the prototype's links
+        "epj": {"natural_length": 0.05},
         "outputs": {"body": "body", "leg": "leg"}}
-    mpath = write(os.path.join(folder, "model.json"), json.dumps(model))
+    # a model file may explain itself in comments, as jumpsim allows
+    mpath = write(os.path.join(folder, "model.json"), "// synthetic\n" + json.dumps(model) + " /* end */\n")
     head = ["t", "phase"]
     for b in ("body", "leg"):
         head += [f"{b}.{c}" for c in ("x", "y", "theta", "vx", "vy", "omega")]
@@ -177,7 +183,7 @@ class Plots(unittest.TestCase):
         self.assertIn(needle, lines[0])
 
     def test_help(self):
-        for script in (PLOT_SWEEP, PLOT_TRAJ):
+        for script in (PLOT_SWEEP, PLOT_TRAJ, PLOT_MODEL):
             r = run(script, "--help")
             self.assert_ok(r)
             self.assertIn("/usr/bin/python3", r.stdout)
@@ -241,6 +247,34 @@ class Plots(unittest.TestCase):
             self.assert_ok(r)
             self.assert_png(out)
 
+    def test_trajectory_epj_panel(self):
+        t1, model = trajectory(self.dir, "with.csv", epj=True)
+        out = os.path.join(self.dir, "traj_epj.png")
+        r = run(PLOT_TRAJ, t1, "--kind", "epj", "--model", model, "--out", out)
+        self.assert_ok(r)
+        self.assert_png(out)
+        t0, _ = trajectory(self.dir, "without.csv", epj=False)
+        self.assert_user_error(run(PLOT_TRAJ, t0, "--kind", "epj", "--out", out), "no EPJ")
+
+    def test_trajectory_animation(self):
+        t1, model = trajectory(self.dir, "with.csv", epj=True)
+        out = os.path.join(self.dir, "jump.gif")
+        r = run(PLOT_TRAJ, t1, "--model", model, "--animate", out, "--fps", "10", "--slowdown", "1")
+        self.assert_ok(r)
+        from PIL import Image, ImageChops
+        with Image.open(out) as gif:
+            self.assertEqual(gif.format, "GIF")
+            self.assertGreaterEqual(gif.n_frames, 5, "one frame per 0.1 s of a 0.42 s jump")
+            gif.seek(0)
+            first = gif.convert("RGB")
+            gif.seek(gif.n_frames - 1)
+            last = gif.convert("RGB")
+        self.assertIsNotNone(ImageChops.difference(first, last).getbbox(), "the robot does not move")
+        self.assertGreater(float(__import__("numpy").asarray(first).std()), 5, "blank frame")
+        self.assert_user_error(run(PLOT_TRAJ, t1, "--animate", os.path.join(self.dir, "jump.avi")), ".gif or .mp4")
+        if not shutil.which("ffmpeg"):
+            self.assert_user_error(run(PLOT_TRAJ, t1, "--animate", os.path.join(self.dir, "jump.mp4")), "ffmpeg")
+
     def test_trajectory_bad_input(self):
         t1, model = trajectory(self.dir, "with.csv")
         csv = sweep_1d(self.dir)
@@ -250,6 +284,39 @@ class Plots(unittest.TestCase):
         self.assert_user_error(run(PLOT_TRAJ, t1, "--kind", "omega", "--bodies", "wing"), "no body 'wing'")
         other = write(os.path.join(self.dir, "other.json"), json.dumps({"bodies": [{"name": "x", "com": [0, 0]}]}))
         self.assert_user_error(run(PLOT_TRAJ, t1, "--model", other), "no body")
+
+
+@unittest.skipUnless(os.environ.get("JUMPSIM"), "needs $JUMPSIM, the jumpsim executable (set by ctest)")
+class ModelPictures(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory(prefix="jumpsim-model-")
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def test_examples(self):
+        for name in ("hopper", "epj_robot"):
+            out = os.path.join(self.tmp.name, f"{name}.png")
+            r = run(PLOT_MODEL, os.path.join(EXAMPLES, f"{name}.json"), "--out", out)
+            Plots.assert_ok(self, r)
+            Plots.assert_png(self, out)
+
+    def test_set_and_default_name(self):
+        r = subprocess.run([sys.executable, PLOT_MODEL, os.path.join(EXAMPLES, "epj_robot.json"), "--set",
+                            "/epj/joint_x=0.035"], capture_output=True, text=True, cwd=self.tmp.name, timeout=120,
+                           env=dict(os.environ, MPLBACKEND="Agg"))
+        Plots.assert_ok(self, r)
+        Plots.assert_png(self, os.path.join(self.tmp.name, "epj_robot_crouch.png"))
+
+    def test_jumpsims_error_is_passed_on(self):
+        bad = write(os.path.join(self.tmp.name, "bad.json"), '{"bodies": []}')
+        r = run(PLOT_MODEL, bad, "--out", os.path.join(self.tmp.name, "bad.png"))
+        Plots.assert_user_error(self, r, "/bodies: at least one body")
+        self.assertFalse(os.path.exists(os.path.join(self.tmp.name, "bad.png")))
+        r = run(PLOT_MODEL, os.path.join(EXAMPLES, "hopper.json"), "--set", "/nope=1",
+                "--out", os.path.join(self.tmp.name, "x.png"))
+        Plots.assert_user_error(self, r, "/nope")
+        Plots.assert_user_error(self, run(PLOT_MODEL, os.path.join(self.tmp.name, "none.json")), "no such file")
 
 
 class StatusMarkers(unittest.TestCase):
