@@ -89,10 +89,13 @@ TEST(CliPose, SetMovesThePose) {
   const std::string model = test::source_path("configs/examples/epj_robot.json");
   const json a = pose({model}), b = pose({model, "--set", "/epj/joint_x=0.032"});
   ASSERT_TRUE(a.at("epj").is_object());
-  // O sits 2 mm further forward in the body frame; the body is nearly level in the crouch.
-  const double dx = b["epj"]["O"][0].get<double>() - a["epj"]["O"][0].get<double>();
-  const double dy = b["epj"]["O"][1].get<double>() - a["epj"]["O"][1].get<double>();
-  EXPECT_GT(std::hypot(dx, dy), 1e-3);
+  // O moves 2 mm forward in the body frame (the robot is assembled anew about its pinned foot,
+  // so it is O's distance from the body's tail, 30.3 mm before, that shows it).
+  const auto from_tail = [](const json& p) {
+    const json& tail = p["bodies"][0]["points"]["tail"];
+    return std::hypot(p["epj"]["O"][0].get<double>() - tail[0].get<double>(), p["epj"]["O"][1].get<double>() - tail[1].get<double>());
+  };
+  EXPECT_NEAR(from_tail(b) - from_tail(a), std::hypot(0.032, 0.0044) - std::hypot(0.030, 0.0044), 1e-9);
   EXPECT_TRUE(pose({test::source_path("configs/examples/hopper.json")}).at("epj").is_null());
 }
 
