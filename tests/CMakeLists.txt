@@ -36,6 +36,11 @@ endif()
 
 # The README's and docs/'s examples and links (tests/test_docs.py): standard library only.
 if(EXISTS /usr/bin/python3)
+  # cmake --install into a scratch prefix, then the installed tools from PATH (tests/test_install.py).
+  if(JUMPSIM_PY_MATPLOTLIB EQUAL 0)
+    add_test(NAME install COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_install.py ${CMAKE_COMMAND} ${CMAKE_BINARY_DIR})
+    set_tests_properties(install PROPERTIES TIMEOUT 600)
+  endif()
   add_test(NAME docs COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_docs.py $<TARGET_FILE:jumpsim>)
   set_tests_properties(docs PROPERTIES TIMEOUT 300)
   # The JSON Schemas against every config and example, with Debian's python3-jsonschema.
