@@ -190,7 +190,7 @@ def draw(pose, args):
             mark(np.array(epj[key]) * mm, 4)
     if not args.no_labels:
         for at, name in joints:
-            label(at, "O (EPJ)" if name == "epj" else name, weight="bold")
+            label(at, "EPJ axis O" if name == "epj" else name, weight="bold")
     if not args.no_labels:
         for b in pose["bodies"]:
             for name, p in b["points"].items():
