@@ -410,6 +410,25 @@ TEST(Cli, TrajectoryCsv) {
   EXPECT_EQ(tr.times.front(), 0.0);
 }
 
+// The spring's length CD follows from phi, the angle between OD and OC (law of cosines), in
+// every row: spring_length is the EPJ spring's own, not another length.
+TEST(Cli, TrajectorySpringLengthFollowsPhi) {
+  const json epj = prototype_document().at("epj");
+  const double oc = epj.at("l_oc"), od = epj.at("l_od");
+  const Trajectory tr = run_with_trajectory();
+  const auto column = [&](const std::string& name) {
+    const auto it = std::find(tr.header.begin(), tr.header.end(), name);
+    EXPECT_NE(it, tr.header.end()) << name;
+    return static_cast<std::size_t>(it - tr.header.begin());
+  };
+  const std::size_t phi = column("phi"), length = column("spring_length");
+  ASSERT_GE(tr.rows.size(), 10u);
+  for (const auto& row : tr.rows) {
+    const double p = std::stod(row.at(phi));
+    EXPECT_NEAR(std::stod(row.at(length)), std::sqrt(oc * oc + od * od - 2 * oc * od * std::cos(p)), 1e-12) << "t = " << row[0];
+  }
+}
+
 // Every event has a row at its exact time (numbers print round-trip in both outputs).
 TEST(Cli, TrajectoryHasARowAtEveryEvent) {
   const Trajectory tr = run_with_trajectory();
