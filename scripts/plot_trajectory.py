@@ -551,7 +551,7 @@ def panel_epj(ax_phi, ax_len, traj, geo, tmax):
     if phi0 is not None:
         ax_phi.axhline(phi0, color="black", linestyle="--", linewidth=0.9, label=f"φ0 = {phi0:.2f}° (shut)")
     ax_phi.set_ylabel("φ (deg)")
-    ax_phi.legend(loc="best", fontsize=6.5, framealpha=0.85)
+    ax_phi.legend(loc="upper left", fontsize=6.5, framealpha=0.85)
     ax_phi.tick_params(labelbottom=False)
     ax_len.plot(t_ms, length, color="#2ca02c", linewidth=1.6, label="spring length L")
     if geo.natural_length is not None:
@@ -562,11 +562,15 @@ def panel_epj(ax_phi, ax_len, traj, geo, tmax):
                             label="L > L0: pulls shut")
         ax_len.fill_between(t_ms, length, l0, where=lf & (length < l0), color="#d62728", alpha=0.15,
                             label="L < L0: pushes open")
-    if sel.sum() < 12:
-        ax_phi.text(0.01, 0.03, f"only {int(sel.sum())} rows here: for a finer curve run with "
-                                "--set /outputs/trajectory_step=1e-5", transform=ax_phi.transAxes, fontsize=6.5, color="0.3")
+    xlabel = "t (ms)"
+    if phi0 is not None and not (np.abs(np.degrees(phi[fin]) - phi0) > 1e-7).any():
+        ax_phi.text(0.5, 0.5, "the EPJ stays shut (φ = φ0 throughout)", transform=ax_phi.transAxes, fontsize=7,
+                    color="0.25", ha="center", va="center", zorder=20,
+                    bbox=dict(boxstyle="round,pad=0.3", facecolor="white", edgecolor="0.7", alpha=0.9))
+    elif sel.sum() < 12:
+        xlabel += f"; {int(sel.sum())} rows here: for a finer curve, run with --set /outputs/trajectory_step=1e-5"
     ax_len.set_ylabel("L (mm)")
-    ax_len.set_xlabel("t (ms)")
+    ax_len.set_xlabel(xlabel, fontsize=8 if xlabel != "t (ms)" else None)
     ax_len.set_xlim(t0 * 1000, t1 * 1000)
     ax_len.legend(loc="best", fontsize=6.5, framealpha=0.85)
 
@@ -716,19 +720,25 @@ def main(argv=None):
         if args.kind == "epj" and not all(epj):
             raise InputError(f"{trajs[epj.index(False)].path}: no EPJ (no finite spring_length column): "
                              "a trajectory of a model with an EPJ, written by this jumpsim")
-        if args.kind == "all":
-            with_epj = any(epj)
-            fig = plt.figure(figsize=(19 if with_epj else 13, 7.6 * n))
-            gs = fig.add_gridspec(2 * n, 3 if with_epj else 2, height_ratios=[1.0, 1.35] * n,
-                                  width_ratios=[1, 1.15, 1.0] if with_epj else [1, 1.15])
+        if args.kind == "all" and any(epj):
+            # The EPJ panel beside the jump sequence, the angular velocities under both.
+            fig = plt.figure(figsize=(17, 7.6 * n))
+            gs = fig.add_gridspec(2 * n, 3, height_ratios=[1.0, 1.35] * n, width_ratios=[1, 0.9, 0.9])
+            cells = []
+            for r in range(n):
+                cells.append([("sequence", fig.add_subplot(gs[2 * r, 0:2] if epj[r] else gs[2 * r, :]))])
+                if epj[r]:
+                    sub = gs[2 * r, 2].subgridspec(2, 1, hspace=0.08)
+                    top = fig.add_subplot(sub[0])
+                    cells[r].append(("epj", (top, fig.add_subplot(sub[1], sharex=top))))
+                cells[r] += [("stance", fig.add_subplot(gs[2 * r + 1, 0])), ("omega", fig.add_subplot(gs[2 * r + 1, 1:3]))]
+        elif args.kind == "all":
+            fig = plt.figure(figsize=(13, 7.6 * n))
+            gs = fig.add_gridspec(2 * n, 2, height_ratios=[1.0, 1.35] * n, width_ratios=[1, 1.15])
             cells = []
             for r in range(n):
                 cells.append([("sequence", fig.add_subplot(gs[2 * r, :])), ("stance", fig.add_subplot(gs[2 * r + 1, 0])),
                               ("omega", fig.add_subplot(gs[2 * r + 1, 1]))])
-                if with_epj and epj[r]:
-                    sub = gs[2 * r + 1, 2].subgridspec(2, 1, hspace=0.08)
-                    top = fig.add_subplot(sub[0])
-                    cells[r].append(("epj", (top, fig.add_subplot(sub[1], sharex=top))))
         elif args.kind == "epj":
             fig = plt.figure(figsize=(6 * n, 5.2))
             gs = fig.add_gridspec(2, n, hspace=0.08)
