@@ -20,7 +20,7 @@ Panels, one row per trajectory (give two, e.g. with and without the EPJ, to comp
 --animate OUT.gif (or .mp4) writes an animation of the first trajectory instead: the robot
 drawn from its outlines at every frame, its CoM path so far and the time. GIF needs Debian's
 python3-pil (scripts/deps.sh), MP4 needs ffmpeg. --slowdown 10 (the default) plays one
-second of the jump in ten.
+second of the jump in ten; --follow 0.3 follows the robot with a window 0.3 m wide.
 
 Bodies are drawn from the model's outline polygons (--model MODEL.json, the file given to
 `jumpsim run`): outlines are in each body's frame, and a body's world pose in the CSV is its
@@ -608,8 +608,15 @@ def write_animation(traj, geo, args, out):
     allx, ally = np.concatenate(xs), np.concatenate(ys)
     allx, ally = allx[np.isfinite(allx)], ally[np.isfinite(ally)]
     pad = 0.04 * (allx.max() - allx.min()) + 0.01
-    fig, ax = plt.subplots(figsize=(9, max(3.0, min(6, 9 * (ally.max() + 0.03) / (allx.ptp() + 2 * pad)) + 0.8)))
-    ground(ax, allx.min() - pad, allx.max() + pad)
+    follow = args.follow
+    if follow is not None and follow <= 0:
+        raise InputError("--follow: a positive window width (m)")
+    if follow:  # a window of that width that moves with the CoM, as a viewer's tracking camera
+        height = 0.6 * follow
+        fig, ax = plt.subplots(figsize=(8, 8 * 0.6 + 0.8))
+    else:
+        fig, ax = plt.subplots(figsize=(9, max(3.0, min(6, 9 * (ally.max() + 0.03) / (allx.ptp() + 2 * pad)) + 0.8)))
+    ground(ax, allx.min() - pad - (follow or 0), allx.max() + pad + (follow or 0))
     ax.set_xlim(allx.min() - pad, allx.max() + pad)
     ax.set_ylim(-0.01, ally.max() + 0.02)
     ax.set_aspect("equal")
@@ -618,6 +625,7 @@ def write_animation(traj, geo, args, out):
     if args.title:
         ax.set_title(args.title)
     fig.tight_layout()
+    fig.subplots_adjust(left=max(fig.subplotpars.left, 0.1))  # room for tick labels that change as the window moves
     com, = ax.plot([], [], color="black", linestyle="--", linewidth=0.8, label="CoM path")
     clock = ax.text(0.01, 0.97, "", transform=ax.transAxes, va="top", fontsize=9, family="monospace")
     drawn = []
@@ -632,6 +640,11 @@ def write_animation(traj, geo, args, out):
         drawn.extend([a for a in list(ax.patches) + list(ax.lines) if a not in before])
         if "com_x" in traj.c:
             com.set_data(traj.c["com_x"][:i + 1], traj.c["com_y"][:i + 1])
+            if follow:
+                cx, cy = traj.c["com_x"][i], traj.c["com_y"][i]
+                ax.set_xlim(cx - follow / 2, cx + follow / 2)
+                bottom = max(-0.1 * height, cy - 0.5 * height)  # the ground in view while it is near
+                ax.set_ylim(bottom, bottom + height)
         clock.set_text(f"t = {traj.t[i] * 1000:6.1f} ms  {traj.phase[i]}")
         return drawn + [com, clock]
 
@@ -671,6 +684,8 @@ def main(argv=None):
     p.add_argument("--dpi", type=int, default=None, help="resolution (default 150; 80 for --animate)")
     p.add_argument("--animate", metavar="OUT", help="write an animation of the first trajectory (.gif, or .mp4 with ffmpeg)")
     p.add_argument("--fps", type=int, default=25, help="--animate: frames per second (default 25)")
+    p.add_argument("--follow", type=float, metavar="WIDTH",
+                   help="--animate: a window WIDTH metres wide that follows the robot (default: the whole jump)")
     p.add_argument("--slowdown", type=float, default=10.0,
                    help="--animate: seconds of animation per second of the jump (default 10)")
     args = p.parse_args(argv)

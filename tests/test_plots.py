@@ -271,6 +271,12 @@ class Plots(unittest.TestCase):
             last = gif.convert("RGB")
         self.assertIsNotNone(ImageChops.difference(first, last).getbbox(), "the robot does not move")
         self.assertGreater(float(__import__("numpy").asarray(first).std()), 5, "blank frame")
+        follow = os.path.join(self.dir, "follow.gif")
+        r = run(PLOT_TRAJ, t1, "--model", model, "--animate", follow, "--fps", "10", "--slowdown", "1", "--follow", "0.1")
+        self.assert_ok(r)
+        with Image.open(follow) as gif:
+            self.assertGreaterEqual(gif.n_frames, 5)
+        self.assert_user_error(run(PLOT_TRAJ, t1, "--animate", follow, "--follow", "-1"), "--follow")
         self.assert_user_error(run(PLOT_TRAJ, t1, "--animate", os.path.join(self.dir, "jump.avi")), ".gif or .mp4")
         if not shutil.which("ffmpeg"):
             self.assert_user_error(run(PLOT_TRAJ, t1, "--animate", os.path.join(self.dir, "jump.mp4")), "ffmpeg")
