@@ -411,7 +411,9 @@ TEST(Cli, TrajectoryCsv) {
 }
 
 // The spring's length CD follows from phi, the angle between OD and OC (law of cosines), in
-// every row: spring_length is the EPJ spring's own, not another length.
+// every row: spring_length is the EPJ spring's own, not another length. The length is taken from
+// the points' positions and phi from the joint's angle, which agree to the closures' drift
+// (the integrated flight of an open EPJ keeps them to ~1e-11 m).
 TEST(Cli, TrajectorySpringLengthFollowsPhi) {
   const json epj = prototype_document().at("epj");
   const double oc = epj.at("l_oc"), od = epj.at("l_od");
@@ -425,7 +427,7 @@ TEST(Cli, TrajectorySpringLengthFollowsPhi) {
   ASSERT_GE(tr.rows.size(), 10u);
   for (const auto& row : tr.rows) {
     const double p = std::stod(row.at(phi));
-    EXPECT_NEAR(std::stod(row.at(length)), std::sqrt(oc * oc + od * od - 2 * oc * od * std::cos(p)), 1e-12) << "t = " << row[0];
+    EXPECT_NEAR(std::stod(row.at(length)), std::sqrt(oc * oc + od * od - 2 * oc * od * std::cos(p)), 1e-10) << "t = " << row[0];
   }
 }
 

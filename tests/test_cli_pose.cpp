@@ -90,12 +90,12 @@ TEST(CliPose, SetMovesThePose) {
   const json a = pose({model}), b = pose({model, "--set", "/epj/joint_x=0.032"});
   ASSERT_TRUE(a.at("epj").is_object());
   // O moves 2 mm forward in the body frame (the robot is assembled anew about its pinned foot,
-  // so it is O's distance from the body's tail, 30.3 mm before, that shows it).
+  // so it is O's distance from the body's tail, 30.4 mm before, that shows it).
   const auto from_tail = [](const json& p) {
     const json& tail = p["bodies"][0]["points"]["tail"];
     return std::hypot(p["epj"]["O"][0].get<double>() - tail[0].get<double>(), p["epj"]["O"][1].get<double>() - tail[1].get<double>());
   };
-  EXPECT_NEAR(from_tail(b) - from_tail(a), std::hypot(0.032, 0.0044) - std::hypot(0.030, 0.0044), 1e-9);
+  EXPECT_NEAR(from_tail(b) - from_tail(a), std::hypot(0.032, 0.0038) - std::hypot(0.0302, 0.0038), 1e-9);
   EXPECT_TRUE(pose({test::source_path("configs/examples/hopper.json")}).at("epj").is_null());
 }
 

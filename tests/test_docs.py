@@ -20,8 +20,6 @@ import unittest
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 JUMPSIM = None
-# Written by scripts/report.py from the reproduction's results, not by hand.
-GENERATED = {"reproduction.md"}
 
 
 def read(path):
@@ -90,8 +88,6 @@ class Docs(unittest.TestCase):
 
     def test_no_history_log(self):
         for page in pages():
-            if os.path.basename(page) in GENERATED:
-                continue
             text = read(page)
             m = re.search(r"\bsessions? \d+", text, re.IGNORECASE)
             self.assertIsNone(m, f"{os.path.relpath(page, ROOT)}: history text '{m and m.group(0)}': git keeps the history")
