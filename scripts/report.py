@@ -1161,8 +1161,10 @@ EXPLANATION = """Why (hand-written; the numbers it rests on are in the tables ab
   that is closing at take-off, so its widest opening would be in stance, not in the air; on a counter-clockwise
   one it is opening, but that sense cannot suppress the flip (above). The paper's aerial model says the same
   from the other side: with both mechanisms' rates positive or near zero at take-off, Eqs. 4-6 conserve
-  J_A omega_A + J_B omega_B and cannot end at a negative omega_end. The fit keeps the mechanism and pays with
-  the leg's rate row (its residual in the calibration table).
+  J_A omega_A + J_B omega_B and cannot end at -0.37 rad/s. The fit keeps the mechanism and pays with the
+  leg's rate row. Weighting that row 100 times more in `configs/calibrate_prototype.json` (the only change,
+  from the committed prototype) moved the leg's take-off rate only from -5.6 to -2.4 rad/s, while the EPJ's
+  opening fell below 5 deg, its spring went nearly slack and the rigid robot's rows left their tolerances.
 - **The stiffness trend has the other sign.** A tension spring resists the opening: the stiffer it is, the less
   the EPJ opens in stance and the closer the robot comes to the rigid one, so omega_final falls with the
   stiffness (Fig. 5 above). The paper has it rise through zero at 1566 N/m to a backward flip above it, which
