@@ -1171,6 +1171,12 @@ EXPLANATION = """Why (hand-written; the numbers it rests on are in the tables ab
   needs a spring that helps the opening the harder the stiffer it is: a spring in compression, the mechanism of
   `configs/alternatives/prototype_compression.json`. With tension the crossing near 1566 N/m is one from a
   backward flip below it to a forward flip above it.
+- **Where the EPJ does not relock in the air.** The tension EPJ's opening in stance grows fast as O moves
+  forward or down from the baseline, and with it the backward spin: a few millimetres past the crossings the
+  robot flips backward at several rad/s, the module swings open onto its 1 rad stop (or is still swinging when
+  the robot lands) and the switch never relocks (the sweep table beside the mechanism checks). The paper's
+  Fig. 4 shows the EPJ working over the whole 20-60 mm range; a spring stiff enough to hold the far positions
+  shut would be rigid at the baseline.
 - **Moving O moves only the axis (`epj.module_origin`).** The paper's Fig. 4 has the joint position change
   omega_final little without the EPJ. If moving O moves the rear frame, the leg and the foot (jumpsim's default),
   the rigid robot itself changes: a small shift of the foot across the thrust line changes its spin a lot.
