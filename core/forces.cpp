@@ -2,6 +2,7 @@
 
 #include "kinematics.hpp"
 
+#include <algorithm>
 #include <limits>
 
 namespace jumpsim {
@@ -42,6 +43,24 @@ Vec2 epj_point_c(const Model& m) {
   const Epj& e = m.epj;
   const double angle_c = e.d_angle + e.sense * e.phi0;
   return e.module_joint_point() + e.l_oc * Vec2(std::cos(angle_c), std::sin(angle_c)) - m.bodies[e.module].com;
+}
+
+double epj_c_outside_module(const Model& m) {
+  const Body& module = m.bodies[m.epj.module];
+  const std::vector<Vec2>& poly = module.outline;
+  if (poly.size() < 3) return 0;
+  const Vec2 c = epj_point_c(m) + module.com;  // the module's body frame, like the outline
+  bool inside = false;
+  double nearest = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const Vec2& a = poly[i];
+    const Vec2& b = poly[(i + 1) % poly.size()];
+    if ((a.y() > c.y()) != (b.y() > c.y()) && c.x() < a.x() + (c.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y())) inside = !inside;
+    const Vec2 edge = b - a;
+    const double s = edge.squaredNorm() > 0 ? std::clamp((c - a).dot(edge) / edge.squaredNorm(), 0.0, 1.0) : 0.0;
+    nearest = std::min(nearest, (c - a - s * edge).norm());
+  }
+  return inside ? 0.0 : nearest;
 }
 
 double epj_phi(const Model& m, const Eigen::VectorXd& q) {

@@ -34,6 +34,10 @@ SpringState epj_spring(const Model& model, const Eigen::VectorXd& q, const Eigen
 Vec2 epj_point_d(const Model& model);
 Vec2 epj_point_c(const Model& model);
 
+// How far the spring's end C lies outside its module's outline polygon (m; 0 when on or inside
+// it): the length of the arm that must carry C beyond the part. 0 without an outline.
+double epj_c_outside_module(const Model& model);
+
 // The EPJ angle phi (rad) between OD and OC, counter-clockwise from OD.
 double epj_phi(const Model& model, const Eigen::VectorXd& q);
 

@@ -56,6 +56,7 @@ nlohmann::json result_to_json(const Model& m, const Result& r) {
       {"epj_max_opening", number_or_null(r.epj_max_opening)},
       {"t_epj_max_opening", number_or_null(r.t_epj_max_opening)},
       {"epj_preload", number_or_null(r.epj_preload)},
+      {"epj_arm", number_or_null(r.epj_arm)},
       {"epj_rate_takeoff", number_or_null(r.epj_rate_takeoff)},
       {"angular_momentum_takeoff", number_or_null(r.angular_momentum_takeoff)},
       {"energy_stored", number_or_null(r.energy_stored)},

@@ -42,6 +42,7 @@ struct Result {
   // the integrator's step ends and events (steps of ~0.1 ms: the maximum to ~1e-5 rad).
   double epj_max_opening = kNaN, t_epj_max_opening = kNaN;
   double epj_preload = kNaN;  // N, the EPJ spring's tension while shut (negative: compressed)
+  double epj_arm = kNaN;      // m, how far the spring's end C lies outside its module's outline
   double epj_rate_takeoff = kNaN;  // rad/s, dphi/dt at take-off (> 0: still opening), if open then
   double angular_momentum_takeoff = kNaN;  // kg m^2/s, about the system CoM
   double energy_stored = kNaN;             // J, elastic energy at t = 0

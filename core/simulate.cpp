@@ -653,7 +653,10 @@ Result Run::execute() {
   const Energy e = energy(m_, q, v);
   e0_ = e.total();
   r_.energy_stored = e.elastic;
-  if (m_.has_epj()) r_.epj_preload = epj_spring(m_, q, v).tension;
+  if (m_.has_epj()) {
+    r_.epj_preload = epj_spring(m_, q, v).tension;
+    r_.epj_arm = epj_c_outside_module(m_);
+  }
   const Momentum p0 = momentum(m_, q, v);
   com_x0_ = p0.com.x();
   com_y0_ = p0.com.y();

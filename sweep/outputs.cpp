@@ -47,6 +47,7 @@ const std::vector<OutputField>& output_fields() {
       JUMPSIM_FIELD(epj_max_opening),
       JUMPSIM_FIELD(t_epj_max_opening),
       JUMPSIM_FIELD(epj_preload),
+      JUMPSIM_FIELD(epj_arm),
       JUMPSIM_FIELD(epj_rate_takeoff),
       OutputField{"epj_air_time", OutputKind::number, epj_air_time},
       OutputField{"epj_widest_after_takeoff", OutputKind::number, epj_widest_after_takeoff},

@@ -93,20 +93,6 @@ TEST(Reproduction, PrototypeInertiasAreRealisable) {
 // jump's trajectory) must be what a fresh simulation gives (from its result and the model): the
 // spring is in tension whenever the EPJ is open iff it is in tension shut and phi stays in (0, pi),
 // where its length grows with phi; the switch relocks only when phi returns to phi0 from above.
-double distance_outside(const Vec2& p, const std::vector<Vec2>& poly) {
-  bool inside = false;
-  double best = INFINITY;
-  for (std::size_t i = 0; i < poly.size(); ++i) {
-    const Vec2& a = poly[i];
-    const Vec2& b = poly[(i + 1) % poly.size()];
-    if ((a.y() > p.y()) != (b.y() > p.y()) && p.x() < a.x() + (p.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y())) inside = !inside;
-    const Vec2 e = b - a;
-    const double t = std::clamp((p - a).dot(e) / std::max(e.squaredNorm(), 1e-300), 0.0, 1.0);
-    best = std::min(best, (p - a - t * e).norm());
-  }
-  return inside ? 0.0 : best;
-}
-
 std::map<std::string, bool> mechanism_verdicts(const Model& m, const Result& r) {
   const Epj& e = m.epj;
   std::map<std::string, bool> v;
@@ -124,8 +110,7 @@ std::map<std::string, bool> mechanism_verdicts(const Model& m, const Result& r) 
   v["relocks while closing"] = relocked;
   v["no EPJ stop"] = !stop_hit;
   v["release"] = std::isfinite(r.t_release) && r.t_release <= 0.2 * r.t_takeoff;
-  const Body& module = m.bodies[e.module];
-  v["spring end C on its body"] = distance_outside(epj_point_c(m) + module.com, module.outline) == 0;
+  v["spring end C on its body"] = r.epj_arm == 0;
   return v;
 }
 
