@@ -68,8 +68,29 @@ void flush_stdout() {
   if (!std::cout) throw jumpsim::InputError("standard output", "", std::string("cannot write: ") + std::strerror(errno ? errno : EIO));
 }
 
-int run_command(const std::string& model_path, const std::vector<std::string>& sets, bool json, const std::string& trajectory) {
-  const jumpsim::Model model = jumpsim::load_model_file(model_path, parse_overrides(sets, model_path));
+// The model of run and validate: the file with every --set applied, written to --write-model
+// when given (before loading, so that a model that fails can be looked at); a failure the
+// --set values cause names the one that does.
+jumpsim::Model load_cli_model(const std::string& model_path, const std::vector<std::string>& sets, const std::string& write_model) {
+  const std::vector<jumpsim::Override> overrides = parse_overrides(sets, model_path);
+  const nlohmann::json document = jumpsim::read_json_file(model_path);
+  if (!write_model.empty()) {
+    nlohmann::json resolved = document;
+    for (const jumpsim::Override& o : overrides) jumpsim::apply_override(resolved, o, model_path);
+    jumpsim::sweep::refuse_input_as_output(write_model, {{"model", model_path}});
+    jumpsim::sweep::write_whole_file(write_model, jumpsim::json_text(resolved) + "\n");
+  }
+  std::vector<std::string> labels;
+  for (const std::string& set : sets) labels.push_back("--set " + set);
+  return jumpsim::load_model_explained(document, overrides, labels, model_path);
+}
+
+// run's answer, last on stderr: what the robot did.
+void print_run_answer(const jumpsim::Result& r) { std::cerr << one_line("jumpsim run: " + jumpsim::verdict(r)) << "\n"; }
+
+int run_command(const std::string& model_path, const std::vector<std::string>& sets, bool json, const std::string& trajectory,
+                const std::string& write_model) {
+  const jumpsim::Model model = load_cli_model(model_path, sets, write_model);
   std::ostringstream traj_text;
   std::unique_ptr<jumpsim::TrajectoryWriter> writer;
   jumpsim::SimulationOptions options;
@@ -85,6 +106,7 @@ int run_command(const std::string& model_path, const std::vector<std::string>& s
   else
     jumpsim::print_summary(std::cout, model, r);
   flush_stdout();
+  print_run_answer(r);
   return 0;
 }
 
@@ -127,8 +149,39 @@ jumpsim::sweep::Shard parse_shard(const std::string& text) {
 struct SweepArgs {
   std::string study, out, shard;
   int threads = 0;
-  bool resume = false, quiet = false;
+  bool resume = false, overwrite = false, quiet = false, dry_run = false;
 };
+
+constexpr std::size_t kDryRunPoints = 5;  // first points a dry run shows
+
+// sweep --dry-run: the resolved study, the point count and the first points on stdout (JSON),
+// without simulating or writing anything.
+int sweep_dry_run(const jumpsim::sweep::Study& study, const jumpsim::sweep::Shard& shard, const std::string& csv) {
+  const std::uint64_t points = shard.size(study.points.size());
+  nlohmann::json first = nlohmann::json::array();
+  std::vector<double> values(study.axes.size());
+  for (std::uint64_t k = 0; k < points && k < kDryRunPoints; ++k) {
+    const std::uint64_t index = shard.global(k);
+    study.points.values(index, values.data());
+    nlohmann::json point = {{"index", index}};
+    for (std::size_t a = 0; a < study.axes.size(); ++a)
+      point[study.axes[a].name] = study.axes[a].boolean ? nlohmann::json(values[a] != 0) : nlohmann::json(values[a]);
+    first.push_back(point);
+  }
+  const nlohmann::json out = {{"study", study.resolved}, {"hash", study.hash}, {"csv", csv}, {"points", points},
+                              {"points_total", study.points.size()}, {"first_points", first}};
+  std::cout << jumpsim::json_text(out) << "\n";
+  flush_stdout();
+  std::cerr << "jumpsim sweep: dry run: " << points << " points would go to " << csv << "; nothing simulated, nothing written\n";
+  return 0;
+}
+
+// The sweep's answer, last on stderr: the statuses and the outcome counts.
+void print_tally(const char* command, const jumpsim::sweep::Tally& tally) {
+  std::cerr << "jumpsim " << command << ": statuses: " << tally.statuses_text() << "\n";
+  if (const std::string nf = tally.no_flip_text(); !nf.empty()) std::cerr << "jumpsim " << command << ": no_flip: " << nf << "\n";
+  if (const std::string e = tally.epj_end_text(); !e.empty()) std::cerr << "jumpsim " << command << ": epj_end: " << e << "\n";
+}
 
 int sweep_command(const SweepArgs& a, bool threads_given) {
   namespace sw = jumpsim::sweep;
@@ -139,7 +192,10 @@ int sweep_command(const SweepArgs& a, bool threads_given) {
   opt.csv = !a.out.empty() ? a.out : a.shard.empty() ? study.csv : sw::shard_csv_path(study.csv, opt.shard);
   opt.csv_from_study = a.out.empty();
   opt.threads = a.threads;
+  if (a.dry_run) return sweep_dry_run(study, opt.shard, opt.csv);
+  if (a.resume && a.overwrite) throw UsageError("jumpsim sweep: --resume and --overwrite exclude each other: continue the run or start it over");
   opt.resume = a.resume;
+  opt.overwrite = a.overwrite;
   opt.quiet = a.quiet;
   const sw::InterruptHandler interrupt;
   opt.stop = &interrupt.flag();
@@ -156,8 +212,7 @@ int sweep_command(const SweepArgs& a, bool threads_given) {
     else
       std::cerr << "jumpsim sweep: interrupted: " << r.rows << " of " << r.points << " rows written (" << figures
                 << "); continue with --resume\n";
-    std::cerr << "jumpsim sweep: statuses: " << r.tally.statuses_text() << "\n";
-    if (const std::string nf = r.tally.no_flip_text(); !nf.empty()) std::cerr << "jumpsim sweep: no_flip: " << nf << "\n";
+    print_tally("sweep", r.tally);
   }
   return r.completed ? 0 : kExitInterrupted;
 }
@@ -165,13 +220,56 @@ int sweep_command(const SweepArgs& a, bool threads_given) {
 struct OptimizeArgs {
   std::string study, out;
   int threads = 0;
+  bool dry_run = false;
 };
 
-// The result JSON goes to stdout, or to --out; a one-line summary to stderr.
+// optimize --dry-run: the study as it will run (the model after "set", the optimize block),
+// how many points start it (scan points, or starts) and the first of them, on stdout (JSON),
+// without simulating or writing anything.
+int optimize_dry_run(const jumpsim::optim::OptimizeStudy& study) {
+  namespace op = jumpsim::optim;
+  nlohmann::json first = nlohmann::json::array();
+  std::size_t points = 0;
+  if (study.goal == op::Goal::zero_crossing) {
+    const op::ZeroCrossingSpec& z = study.zero;
+    const std::vector<double> xs = op::scan_points(z.param.lo, z.param.hi, z.roots.scan);
+    points = xs.size() * (z.trace ? z.trace->values.size() : 1);
+    for (std::size_t i = 0; i < xs.size() && first.size() < kDryRunPoints; ++i) {
+      nlohmann::json p = {{z.param.name, xs[i]}};
+      if (z.trace) p[z.trace->name] = z.trace->values.front();
+      first.push_back(p);
+    }
+  } else {
+    points = study.search.starts;
+    for (std::uint64_t s = 0; s < study.search.starts && first.size() < kDryRunPoints; ++s) {
+      const std::vector<double> x = op::start_point(study.search, s);
+      nlohmann::json p = nlohmann::json::object();
+      for (std::size_t i = 0; i < x.size(); ++i) p[study.search.parameters[i].name] = x[i];
+      first.push_back(p);
+    }
+  }
+  const char* what = study.goal == op::Goal::zero_crossing ? "scan_points" : "starts";
+  nlohmann::json out = {{"mode", op::goal_name(study.goal)}, {"model", study.model_file}, {"model_document", study.model_document},
+                        {"optimize", study.optimize}, {what, points}, {"first_points", first}};
+  if (!study.csv.empty()) out["csv"] = study.csv;
+  std::cout << jumpsim::json_text(out) << "\n";
+  flush_stdout();
+  std::cerr << "jumpsim optimize: dry run: " << points << " " << (study.goal == op::Goal::zero_crossing ? "scan points" : "starts")
+            << "; nothing simulated, nothing written\n";
+  return 0;
+}
+
+// optimize's answer, last on stderr: the roots, the best point or the fit.
+void print_optimize_answer(const nlohmann::json& result) {
+  for (const std::string& line : jumpsim::optim::answer_lines(result)) std::cerr << one_line("jumpsim optimize: " + line) << "\n";
+}
+
+// The result JSON goes to stdout, or to --out; a one-line summary and the answer to stderr.
 int optimize_command(const OptimizeArgs& a, bool threads_given) {
   namespace op = jumpsim::optim;
   if (threads_given) check_threads("optimize", a.threads);
   const op::OptimizeStudy study = op::load_optimize_study(a.study);
+  if (a.dry_run) return optimize_dry_run(study);
   if (!a.out.empty()) {
     jumpsim::sweep::prepare_output(a.out, "");
     jumpsim::sweep::refuse_input_as_output(a.out, {{"study", study.file}, {"model", study.model_path}});
@@ -205,14 +303,73 @@ int optimize_command(const OptimizeArgs& a, bool threads_given) {
   const bool interrupted = result.value("interrupted", false);
   if (interrupted) summary = "interrupted: the best so far of each start is reported; " + summary;
   std::cerr << one_line("jumpsim optimize: " + summary) << "\n";
+  print_optimize_answer(result);
   return interrupted ? 130 : 0;
+}
+
+struct ValidateArgs {
+  std::string path, write_model;
+  std::vector<std::string> sets;
+};
+
+// validate of a sweep study: the model with "set" loads (load_study) and so does every axis at
+// its extreme values.
+int validate_sweep_study(const ValidateArgs& a) {
+  namespace sw = jumpsim::sweep;
+  if (!a.sets.empty()) throw UsageError("jumpsim validate: --set applies to a model; a study sets its model's values in \"set\"");
+  const sw::Study study = sw::load_study(a.path);
+  sw::check_axis_extremes(study);
+  if (!a.write_model.empty()) {
+    sw::refuse_input_as_output(a.write_model, {{"study", study.file}, {"model", study.model_path}});
+    sw::write_whole_file(a.write_model, jumpsim::json_text(study.model_document) + "\n");
+  }
+  std::string axes;
+  for (std::size_t i = 0; i < study.axes.size(); ++i) {
+    const sw::AxisExtremes e = sw::axis_extremes(study, i);
+    const bool boolean = study.axes[i].boolean;
+    axes += (axes.empty() ? "" : ", ") + study.axes[i].name + " " +
+            (boolean ? std::string(e.lo != e.hi ? "false, true" : e.lo != 0 ? "true" : "false")
+                     : jumpsim::format_number(e.lo) + " .. " + jumpsim::format_number(e.hi));
+  }
+  std::cout << a.path << ": ok (sweep study, " << sw::mode_name(study.mode) << ", " << study.points.size()
+            << " points; the model with \"set\" and every axis's extreme values load: " << axes << ")\n";
+  flush_stdout();
+  return 0;
+}
+
+// validate of an optimisation study: load_optimize_study checks it whole.
+int validate_optimize_study(const ValidateArgs& a) {
+  namespace op = jumpsim::optim;
+  if (!a.sets.empty()) throw UsageError("jumpsim validate: --set applies to a model; a study sets its model's values in \"set\"");
+  const op::OptimizeStudy study = op::load_optimize_study(a.path);
+  if (!a.write_model.empty()) {
+    jumpsim::sweep::refuse_input_as_output(a.write_model, {{"study", study.file}, {"model", study.model_path}});
+    jumpsim::sweep::write_whole_file(a.write_model, jumpsim::json_text(study.model_document) + "\n");
+  }
+  std::cout << a.path << ": ok (optimisation study, " << op::goal_name(study.goal);
+  if (study.goal == op::Goal::zero_crossing) std::cout << ", " << study.zero.roots.scan << " scan points";
+  else std::cout << ", " << study.search.parameters.size() << " parameters, " << study.search.starts << " starts";
+  std::cout << ")\n";
+  flush_stdout();
+  return 0;
+}
+
+// jumpsim validate FILE: a model (with --set), or a sweep or optimisation study.
+int validate_command(const ValidateArgs& a) {
+  const nlohmann::json document = jumpsim::read_json_file(a.path);
+  if (document.is_object() && document.contains("sweep")) return validate_sweep_study(a);
+  if (document.is_object() && document.contains("optimize")) return validate_optimize_study(a);
+  const jumpsim::Model m = load_cli_model(a.path, a.sets, a.write_model);
+  std::cout << a.path << ": ok (" << m.bodies.size() << " bodies, " << m.joints.size() << " joints, " << m.contacts.size()
+            << " contact points)\n";
+  flush_stdout();
+  return 0;
 }
 
 int merge_command(const std::string& out, const std::vector<std::string>& shards) {
   const jumpsim::sweep::MergeReport r = jumpsim::sweep::merge_shards(out, shards);
-  std::cerr << "jumpsim merge: " << r.rows << " rows from " << r.shards << " shards -> " << out << "\n"
-            << "jumpsim merge: statuses: " << r.tally.statuses_text() << "\n";
-  if (const std::string nf = r.tally.no_flip_text(); !nf.empty()) std::cerr << "jumpsim merge: no_flip: " << nf << "\n";
+  std::cerr << "jumpsim merge: " << r.rows << " rows from " << r.shards << " shards -> " << out << "\n";
+  print_tally("merge", r.tally);
   return 0;
 }
 
@@ -232,11 +389,14 @@ int main(int argc, char** argv) {
   run->add_flag("--json", json, "print the result as one JSON object");
   run->add_option("--trajectory", trajectory, "write the trajectory to this CSV file");
 
-  std::string validate_path;
-  std::vector<std::string> validate_sets;
-  auto* validate = app.add_subcommand("validate", "load, check and assemble MODEL.json (exit 0 or 2)");
-  validate->add_option("model", validate_path, "model file (JSON)")->required();
-  validate->add_option("--set", validate_sets, "override a model value: /json/pointer=VALUE");
+  std::string run_write_model;
+  run->add_option("--write-model", run_write_model, "write the model after every --set to this file (running it gives the same result)");
+
+  ValidateArgs validate_args;
+  auto* validate = app.add_subcommand("validate", "load, check and assemble MODEL.json, or check a sweep or optimize STUDY.json (exit 0 or 2)");
+  validate->add_option("model", validate_args.path, "model or study file (JSON)")->required();
+  validate->add_option("--set", validate_args.sets, "override a model value: /json/pointer=VALUE");
+  validate->add_option("--write-model", validate_args.write_model, "write the model after every --set (a study's: after its \"set\") to this file");
 
   SweepArgs sweep_args;
   auto* sweep = app.add_subcommand("sweep", "run the parameter study STUDY.json into a CSV (rows in index order) and its manifest");
@@ -244,13 +404,16 @@ int main(int argc, char** argv) {
   auto* threads_option = sweep->add_option("--threads", sweep_args.threads, "threads (default: OMP_NUM_THREADS, else every core)");
   sweep->add_option("--out", sweep_args.out, "CSV to write (default: the study's output.csv); the manifest is FILE.csv.json");
   sweep->add_flag("--resume", sweep_args.resume, "continue an interrupted run of the same study in the same CSV");
+  sweep->add_flag("--overwrite", sweep_args.overwrite, "start over even where the CSV holds an unfinished run (refused without this or --resume)");
   sweep->add_option("--shard", sweep_args.shard, "I/N: compute only the points with index % N == I (into its own CSV)");
   sweep->add_flag("--quiet", sweep_args.quiet, "print nothing but errors");
+  sweep->add_flag("--dry-run", sweep_args.dry_run, "print the resolved study, its point count and first points; simulate and write nothing");
 
   OptimizeArgs optimize_args;
   auto* optimize = app.add_subcommand("optimize", "zero crossings, design optimisation or calibration (STUDY.json's optimize block), with NLopt or Ceres");
   optimize->add_option("study", optimize_args.study, "study file (JSON)")->required();
   optimize->add_option("--out", optimize_args.out, "write the result JSON here (default: stdout)");
+  optimize->add_flag("--dry-run", optimize_args.dry_run, "print the study as it will run and its first points; simulate and write nothing");
   auto* optimize_threads = optimize->add_option("--threads", optimize_args.threads, "threads (default: OMP_NUM_THREADS, else every core)");
 
   std::string merge_out;
@@ -271,16 +434,11 @@ int main(int argc, char** argv) {
   }
 
   try {
-    if (*run) return run_command(model_path, sets, json, trajectory);
+    if (*run) return run_command(model_path, sets, json, trajectory, run_write_model);
     if (*sweep) return sweep_command(sweep_args, threads_option->count() > 0);
     if (*merge) return merge_command(merge_out, merge_inputs);
     if (*optimize) return optimize_command(optimize_args, optimize_threads->count() > 0);
-    if (*validate) {
-      const jumpsim::Model m = jumpsim::load_model_file(validate_path, parse_overrides(validate_sets, validate_path));
-      std::cout << validate_path << ": ok (" << m.bodies.size() << " bodies, " << m.joints.size() << " joints, "
-                << m.contacts.size() << " contact points)\n";
-      return 0;
-    }
+    if (*validate) return validate_command(validate_args);
   } catch (const jumpsim::InputError& e) {
     std::cerr << one_line(e.what()) << "\n";
     return kExitUserError;

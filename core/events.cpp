@@ -293,13 +293,15 @@ void terminate(HybridState& h, Status s, std::string message) {
   h.message = std::move(message);
 }
 
+// A landing ends the run: it completed (ok), whatever the EPJ did. In integrated flight a
+// joint is still free, so the robot has no one rate (omega_final stays NaN).
 void landing(HybridState& h, Result& r, const Workspace& ws, double t, const std::string& what) {
   r.events.push_back({"land:" + what, t});
   r.t_land = t;
   if (ws.mode.epj == EpjState::open || ws.mode.epj == EpjState::at_stop)
-    terminate(h, Status::no_relock, "landed on " + what + " before the EPJ relocked");
+    terminate(h, Status::ok, "landed on " + what + " with the EPJ open (no single rate: omega_final undefined)");
   else
-    terminate(h, Status::no_relock, "landed on " + what + " before the robot became rigid (a joint was still free)");
+    terminate(h, Status::ok, "landed on " + what + " with a joint still free (no single rate: omega_final undefined)");
 }
 
 }  // namespace

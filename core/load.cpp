@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -96,6 +97,21 @@ json read_json_file(const std::string& path) {
   }
 }
 
+bool near_miss(std::string_view a, std::string_view b) {
+  if (a == b) return false;
+  const std::size_t n = a.size(), m = b.size();
+  if ((n > m ? n - m : m - n) > 2) return false;
+  std::vector<std::vector<std::size_t>> d(n + 1, std::vector<std::size_t>(m + 1));
+  for (std::size_t i = 0; i <= n; ++i) d[i][0] = i;
+  for (std::size_t j = 0; j <= m; ++j) d[0][j] = j;
+  for (std::size_t i = 1; i <= n; ++i)
+    for (std::size_t j = 1; j <= m; ++j) {
+      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] != b[j - 1])});
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+    }
+  return d[n][m] <= 2 && d[n][m] < std::min(n, m);
+}
+
 Override parse_override(const std::string& assignment, const std::string& file) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0 || assignment[0] != '/')
@@ -112,10 +128,45 @@ Override parse_override(const std::string& assignment, const std::string& file) 
   return o;
 }
 
+std::string resolve_names(const json& document, const std::string& pointer) {
+  json::json_pointer parsed;
+  try {
+    parsed = json::json_pointer(pointer);
+  } catch (const json::exception&) {
+    return pointer;  // not a pointer: the caller's own check reports it
+  }
+  std::vector<std::string> tokens;
+  for (json::json_pointer p = parsed; !p.empty(); p = p.parent_pointer()) tokens.insert(tokens.begin(), p.back());
+  json::json_pointer out;
+  const json* node = &document;
+  bool renamed = false;
+  auto is_index = [](const std::string& t) { return !t.empty() && t.find_first_not_of("0123456789") == std::string::npos; };
+  for (const std::string& token : tokens) {
+    const json* next = nullptr;
+    if (node && node->is_array() && !is_index(token)) {
+      for (std::size_t i = 0; i < node->size() && !next; ++i)
+        if ((*node)[i].is_object() && (*node)[i].contains("name") && (*node)[i]["name"] == token) {
+          out /= i;
+          next = &(*node)[i];
+          renamed = true;
+        }
+      if (next) {
+        node = next;
+        continue;
+      }
+    }
+    out /= token;
+    if (node && node->is_object() && node->contains(token)) next = &(*node)[token];
+    else if (node && node->is_array() && is_index(token) && token.size() < 10 && std::stoul(token) < node->size()) next = &(*node)[std::stoul(token)];
+    node = next;
+  }
+  return renamed ? out.to_string() : pointer;
+}
+
 void apply_override(json& document, const Override& o, const std::string& file) {
   json::json_pointer ptr;
   try {
-    ptr = json::json_pointer(o.pointer);
+    ptr = json::json_pointer(resolve_names(document, o.pointer));
   } catch (const json::exception&) {
     throw InputError(file, o.pointer, "not a valid JSON pointer");
   }
@@ -126,6 +177,7 @@ void apply_override(json& document, const Override& o, const std::string& file) 
 namespace {
 
 std::string type_name(const json& j) { return j.type_name(); }
+
 
 // Reads one JSON object, remembering which keys were used so that anything left over
 // (a misspelt key) is reported instead of silently ignored.
@@ -155,12 +207,20 @@ class ObjectReader {
 
   const json& raw(std::string_view key) {
     const json* v = optional(key);
-    if (!v) fail(key, "missing required value");
+    if (!v) {
+      // A misspelt key explains the missing one: the typo is the error to fix.
+      for (const Member& m : members_)
+        if (!m.used && near_miss(m.key, key)) fail(m.key, "unknown key; did you mean \"" + std::string(key) + "\"?");
+      fail(key, "missing required value");
+    }
     return *v;
   }
   const json* optional(std::string_view key) {
     Member* m = find(key);
-    if (!m) return nullptr;
+    if (!m) {
+      absent_.emplace_back(key);  // a key a misspelt one may have meant
+      return nullptr;
+    }
     m->used = true;
     return m->value;
   }
@@ -223,8 +283,12 @@ class ObjectReader {
   }
 
   void finish() const {
-    for (const Member& m : members_)
-      if (!m.used) fail(m.key, "unknown key");
+    for (const Member& m : members_) {
+      if (m.used) continue;
+      for (const std::string& known : absent_)
+        if (near_miss(m.key, known)) fail(m.key, "unknown key; did you mean \"" + known + "\"?");
+      fail(m.key, "unknown key");
+    }
   }
 
  private:
@@ -264,6 +328,7 @@ class ObjectReader {
   std::string key_;
   std::ptrdiff_t index_ = -1;
   std::vector<Member> members_;
+  std::vector<std::string> absent_;  // keys asked for that the object does not have
 };
 
 std::string index_pointer(const std::string& base, std::size_t i) { return base + "/" + std::to_string(i); }
@@ -707,6 +772,70 @@ Model load_model_file(const std::string& path, const std::vector<Override>& over
   json doc = read_json_file(path);
   for (const auto& o : overrides) apply_override(doc, o, path);
   return load_model(doc, path);
+}
+
+namespace {
+
+bool loads(const json& document, const std::string& file) {
+  try {
+    (void)load_model(document, file);
+    return true;
+  } catch (const InputError&) {
+    return false;
+  }
+}
+
+json with_overrides(json document, const std::vector<Override>& overrides, std::size_t skip, const std::string& file) {
+  for (std::size_t i = 0; i < overrides.size(); ++i)
+    if (i != skip) apply_override(document, overrides[i], file);
+  return document;
+}
+
+// The crouch (or any joint angle the model sets) is what a changed geometry usually needs:
+// the smallest change of one "angle" of /joints, in steps of kAngleStep up to kAngleReach
+// either way, that makes the pose assemble; "" if none does.
+std::string angle_that_assembles(const json& document, const std::string& file) {
+  constexpr double kAngleStep = 0.001, kAngleReach = 0.3;  // rad
+  const json* joints = document.contains("joints") ? &document["joints"] : nullptr;
+  if (!joints || !joints->is_array()) return "";
+  for (int k = 1; k * kAngleStep <= kAngleReach + 1e-12; ++k)
+    for (std::size_t j = 0; j < joints->size(); ++j) {
+      const json& angle = (*joints)[j].is_object() && (*joints)[j].contains("angle") ? (*joints)[j]["angle"] : json();
+      if (!angle.is_number()) continue;
+      for (const double sign : {-1.0, 1.0}) {
+        json trial = document;
+        const double value = angle.get<double>() + sign * k * kAngleStep;
+        trial["joints"][j]["angle"] = value;
+        if (loads(trial, file)) {
+          char text[160];
+          std::snprintf(text, sizeof text, "/joints/%zu/angle = %.6g assembles (it is %.6g)", j, value, angle.get<double>());
+          return text;
+        }
+      }
+    }
+  return "";
+}
+
+}  // namespace
+
+Model load_model_explained(const json& base, const std::vector<Override>& overrides, const std::vector<std::string>& labels,
+                           const std::string& file) {
+  const json document = with_overrides(base, overrides, overrides.size(), file);
+  try {
+    return load_model(document, file);
+  } catch (const InputError& e) {
+    std::string why;
+    if (!overrides.empty() && loads(base, file)) {
+      std::string culprit;
+      for (std::size_t i = 0; i < overrides.size() && culprit.empty(); ++i)
+        if (loads(with_overrides(base, overrides, i, file), file)) culprit = i < labels.size() ? labels[i] : overrides[i].pointer;
+      why = culprit.empty() ? " (caused by the overrides together; the model alone loads)" : " (caused by " + culprit + ")";
+    }
+    if (e.detail().rfind("initial pose", 0) == 0)
+      if (const std::string hint = angle_that_assembles(document, file); !hint.empty()) why += "; " + hint;
+    if (why.empty()) throw;
+    throw InputError(e.file(), e.pointer(), e.detail() + why);
+  }
 }
 
 }  // namespace jumpsim

@@ -8,6 +8,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -27,15 +28,30 @@ class InputError : public std::runtime_error {
 // Parses a JSON file; a missing file or a syntax error is an InputError.
 nlohmann::json read_json_file(const std::string& path);
 
+// Whether `typed` is probably a misspelling of `known` (for "did you mean"): at most 2 edits
+// (insert, delete, change, or swap two neighbours), and fewer than the shorter one's length.
+bool near_miss(std::string_view typed, std::string_view known);
+
 // One "--set /pointer=VALUE": the pointer must name an existing value, VALUE is JSON.
 struct Override {
   std::string pointer;
   nlohmann::json value;
 };
 Override parse_override(const std::string& assignment, const std::string& file);
-void apply_override(nlohmann::json& document, const Override& o, const std::string& file);
+// The pointer with every named element of an array spelt as its index: /bodies/body/mass is
+// /bodies/0/mass when bodies[0] has "name": "body" (bodies, joints, springs, stops, couplings;
+// a body's points are an object, named already). A number is always an index.
+std::string resolve_names(const nlohmann::json& document, const std::string& pointer);
+void apply_override(nlohmann::json& document, const Override& o, const std::string& file);  // by name or index
 
 Model load_model(const nlohmann::json& document, const std::string& file);
 Model load_model_file(const std::string& path, const std::vector<Override>& overrides = {});
+
+// load_model of `base` with the overrides applied, where a failure says what to change: one
+// the overrides cause names the override that does (labels[i], e.g. "--set /x=1", or the
+// pointer), and an initial pose that does not assemble names a joint angle of /joints that
+// makes it assemble, with its value. Costs extra loads only when loading fails.
+Model load_model_explained(const nlohmann::json& base, const std::vector<Override>& overrides, const std::vector<std::string>& labels,
+                           const std::string& file);
 
 }  // namespace jumpsim

@@ -3,6 +3,7 @@
 #include "kinematics.hpp"
 
 #include <charconv>
+#include <cstdio>
 #include <iomanip>
 
 namespace jumpsim {
@@ -12,11 +13,31 @@ const char* status_name(Status s) {
     case Status::ok: return "ok";
     case Status::no_takeoff: return "no_takeoff";
     case Status::slip: return "slip";
-    case Status::no_relock: return "no_relock";
     case Status::timeout: return "timeout";
     case Status::solver_failure: return "solver_failure";
   }
   return "unknown";
+}
+
+const char* epj_end_name(EpjEnd e) {
+  switch (e) {
+    case EpjEnd::none: return "";
+    case EpjEnd::shut: return "shut";
+    case EpjEnd::relocked: return "relocked";
+    case EpjEnd::on_stop: return "on_stop";
+    case EpjEnd::open: return "open";
+  }
+  return "";
+}
+
+double no_flip(const Result& r) {
+  if (!std::isfinite(r.landing_pitch)) return kNaN;
+  return std::abs(r.landing_pitch) < M_PI / 2 ? 1.0 : 0.0;
+}
+
+double relocked(const Result& r) {
+  if (r.epj_end == EpjEnd::none) return kNaN;
+  return r.epj_end == EpjEnd::relocked ? 1.0 : 0.0;
 }
 
 std::string format_number(double x) {
@@ -30,6 +51,12 @@ std::string json_text(const nlohmann::json& j) { return j.dump(2, ' ', false, nl
 
 nlohmann::json number_or_null(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
 
+namespace {
+
+nlohmann::json boolean_or_null(double x) { return std::isnan(x) ? nlohmann::json(nullptr) : nlohmann::json(x != 0); }
+
+}  // namespace
+
 nlohmann::json result_to_json(const Model& m, const Result& r) {
   using nlohmann::json;
   json bodies = json::object();
@@ -41,6 +68,11 @@ nlohmann::json result_to_json(const Model& m, const Result& r) {
       {"status", status_name(r.status)},
       {"message", r.message},
       {"omega_final", number_or_null(r.omega_final)},
+      {"epj_end", r.epj_end == EpjEnd::none ? json(nullptr) : json(epj_end_name(r.epj_end))},
+      {"relocked", boolean_or_null(relocked(r))},
+      {"no_flip", boolean_or_null(no_flip(r))},
+      {"omega_landing_body", number_or_null(r.omega_landing_body)},
+      {"angular_momentum_landing", number_or_null(r.angular_momentum_landing)},
       {"omega_takeoff_body", number_or_null(r.omega_takeoff_body)},
       {"omega_takeoff_leg", number_or_null(r.omega_takeoff_leg)},
       {"omega_takeoff_bodies", bodies},
@@ -80,13 +112,17 @@ void print_summary(std::ostream& out, const Model& m, const Result& r) {
   out << "status: " << status_name(r.status);
   if (!r.message.empty()) out << " (" << r.message << ")";
   out << "\n";
+  // The JSON's units (SI), so that the two read alike.
   line("omega_final", r.omega_final, "rad/s");
+  if (r.epj_end != EpjEnd::none) out << "  " << std::left << std::setw(26) << "epj_end" << epj_end_name(r.epj_end) << "\n";
+  line("omega_landing_body", r.omega_landing_body, "rad/s");
+  line("angular_momentum_landing", r.angular_momentum_landing, "kg m^2/s");
   line("omega_takeoff_body", r.omega_takeoff_body, "rad/s");
   line("omega_takeoff_leg", r.omega_takeoff_leg, "rad/s");
-  line("jump_height", r.jump_height, "cm", 100.0);
+  line("jump_height", r.jump_height, "m");
   line("jump_distance", r.jump_distance, "m");
   line("landing_pitch", r.landing_pitch, "rad");
-  line("epj_max_opening", r.epj_max_opening, "deg", 180.0 / M_PI);
+  line("epj_max_opening", r.epj_max_opening, "rad");
   line("epj_preload", r.epj_preload, "N");
   line("energy_stored", r.energy_stored, "J");
   line("energy_kinetic_takeoff", r.energy_kinetic_takeoff, "J");
@@ -95,6 +131,29 @@ void print_summary(std::ostream& out, const Model& m, const Result& r) {
   for (const auto& e : r.events) out << "  " << std::left << std::setw(26) << e.name << std::fixed << std::setprecision(6) << e.t << " s\n";
   out.unsetf(std::ios::floatfield);
   (void)m;
+}
+
+std::string verdict(const Result& r) {
+  if (r.status != Status::ok) return std::string("fails: ") + status_name(r.status) + (r.message.empty() ? "" : " (" + r.message + ")");
+  char text[96];
+  const double pitch = r.landing_pitch;
+  if (no_flip(r) == 1.0) {
+    std::snprintf(text, sizeof text, "lands upright, pitch %.0f deg", pitch * 180.0 / M_PI);
+  } else {
+    // Angles are counter-clockwise positive and x points forward: a forward flip turns the
+    // nose down, clockwise.
+    std::snprintf(text, sizeof text, "flips %s, %.1f turns", pitch < 0 ? "forward" : "backward", std::abs(pitch) / (2 * M_PI));
+  }
+  std::string out = text;
+  switch (r.epj_end) {
+    case EpjEnd::none: break;
+    case EpjEnd::shut: out += "; EPJ never released"; break;
+    case EpjEnd::relocked: out += "; EPJ relocked in flight"; break;
+    case EpjEnd::on_stop: out += "; EPJ open, its module rigid on a stop"; break;
+    case EpjEnd::open: out += "; EPJ still open at landing (omega_final undefined)"; break;
+  }
+  if (r.epj_end != EpjEnd::open && !std::isfinite(r.omega_final)) out += "; a joint was free at landing (omega_final undefined)";
+  return out;
 }
 
 TrajectoryWriter::TrajectoryWriter(std::ostream& out, const Model& m) : out_(out), model_(m) {

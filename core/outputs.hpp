@@ -14,8 +14,17 @@
 namespace jumpsim {
 
 // A physically failed run is a result with a status, never an error.
-enum class Status { ok, no_takeoff, slip, no_relock, timeout, solver_failure };
+// The status says whether the simulation completed (took off and landed: ok); what happened
+// in the jump (how the EPJ ended, whether it flipped) is in the outputs.
+enum class Status { ok, no_takeoff, slip, timeout, solver_failure };
 const char* status_name(Status s);
+
+// How the EPJ ended the run: shut (never released), relocked (shut again in flight), on_stop
+// (released, its module resting on a stop, the switch's own at phi0 or one that limits the
+// opening), open (a free joint). none: the model has no EPJ.
+enum class EpjEnd { none, shut, relocked, on_stop, open };
+const char* epj_end_name(EpjEnd e);  // "shut", "relocked", "on_stop", "open"; "" for none
+inline constexpr const char* kEpjEndNames[] = {"shut", "relocked", "on_stop", "open"};  // EpjEnd order, none left out
 
 struct EventRecord {
   std::string name;
@@ -28,7 +37,10 @@ struct Result {
   Status status = Status::ok;
   std::string message;
 
-  double omega_final = kNaN;          // rad/s, rigid-body rate after the last lock
+  double omega_final = kNaN;          // rad/s, the rigid robot's rate in the air (NaN: a joint was free at landing)
+  EpjEnd epj_end = EpjEnd::none;
+  double omega_landing_body = kNaN;        // rad/s, Model::outputs.body's rate just before touchdown
+  double angular_momentum_landing = kNaN;  // kg m^2/s, about the system CoM just before touchdown
   double omega_takeoff_body = kNaN;   // rad/s, Model::outputs.body at take-off
   double omega_takeoff_leg = kNaN;    // rad/s, Model::outputs.leg at take-off
   std::vector<double> omega_takeoff_bodies;  // per body, rad/s
@@ -61,8 +73,18 @@ nlohmann::json number_or_null(double x);
 // failing the write.
 std::string json_text(const nlohmann::json& j);
 
+// 1 if the robot landed without flipping (|landing_pitch| < pi/2), 0 if it flipped, NaN if it
+// did not land.
+double no_flip(const Result& r);
+// 1 if the EPJ relocked in flight, 0 if not, NaN for a model without an EPJ.
+double relocked(const Result& r);
+
 nlohmann::json result_to_json(const Model& model, const Result& r);
 void print_summary(std::ostream& out, const Model& model, const Result& r);
+
+// What happened, in a few words: "lands upright, pitch -12 deg", "flips forward, 1.3 turns",
+// with how the EPJ ended; or the failure status and its message.
+std::string verdict(const Result& r);
 
 // One row of a trajectory.
 struct Sample {

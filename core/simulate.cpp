@@ -225,6 +225,21 @@ void configure(Integrator& I, const Model& m, double scale) {
   check(CVodeSetNonlinConvCoef(I.mem, s.nonlinear_convergence_coefficient), "CVodeSetNonlinConvCoef");
 }
 
+// The switch's own stop at phi0 (at_stop) or a joint stop on the EPJ's joint holding the
+// module: on_stop; otherwise the EPJ's mode says it.
+EpjEnd epj_end_of(const Model& m, const Mode& mode) {
+  if (!m.has_epj()) return EpjEnd::none;
+  switch (mode.epj) {
+    case EpjState::shut: return EpjEnd::shut;
+    case EpjState::relocked: return EpjEnd::relocked;
+    case EpjState::at_stop: return EpjEnd::on_stop;
+    case EpjState::open: break;
+  }
+  for (std::size_t s = 0; s < m.stops.size(); ++s)
+    if (m.stops[s].joint == m.epj_joint && mode.stops[s] != StopState::free) return EpjEnd::on_stop;
+  return EpjEnd::open;
+}
+
 const char* phase_name(const Mode& mode, bool rigid) {
   if (mode.foot_pinned) return "stance";
   if (mode.on_ground()) return "contact";
@@ -617,12 +632,6 @@ void Run::ballistic_finish(double t, const Eigen::VectorXd& q, const Eigen::Vect
   r_.t_land = td.t;
   const std::string& what = td.contact >= 0 ? m_.contacts[td.contact].name : m_.foot.point.name;
   r_.events.push_back({"land:" + what, td.t});
-  // Rigid with the EPJ open: its module rests on a stop that limits the opening, and the
-  // switch never relocked (at phi0 the robot is rigid too, but that is the switch's own stop).
-  if (ws_.mode.epj == EpjState::open) {
-    h_.status = Status::no_relock;
-    h_.message = "landed on " + what + " before the EPJ relocked, its module rigid on an opening stop";
-  }
   if (opt_.trajectory) sample(td.t, qs, vs, true);
   finish(td.t, qs, vs);
 }
@@ -632,9 +641,12 @@ void Run::finish(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
   const Momentum p = momentum(m_, q, v);
   r_.apex_height = max_com_y_;
   r_.jump_height = max_com_y_ - com_y0_;
-  if (std::isfinite(r_.t_land)) {
+  r_.epj_end = epj_end_of(m_, ws_.mode);
+  if (std::isfinite(r_.t_land)) {  // (q, v) is the state just before the touchdown's impact
     r_.jump_distance = p.com.x() - com_x0_;
     r_.landing_pitch = q[3 * m_.outputs.body + 2] - pitch0_;
+    r_.omega_landing_body = v[3 * m_.outputs.body + 2];
+    r_.angular_momentum_landing = p.angular;
   }
   r_.energy_drift = std::abs(energy(m_, q, v).total() + r_.energy_dissipated - e0_);
   r_.status = h_.status;

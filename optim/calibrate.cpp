@@ -50,13 +50,21 @@ std::vector<TargetFit> fit_targets(const CalibrateSpec& c, const std::vector<swe
 }
 
 // The first case that failed (not simulated, or not ok), as "case NAME: message"; "" if none.
-bool first_failure(const CalibrateSpec& c, const std::vector<sweep::PointResult>& results, std::string& status, std::string& message) {
-  for (std::size_t k = 0; k < results.size(); ++k)
+// A case without the study's required outcomes fails too (status unmet_require).
+bool first_failure(const OptimizeStudy& study, const std::vector<sweep::PointResult>& results, std::string& status, std::string& message) {
+  const CalibrateSpec& c = study.calibrate;
+  for (std::size_t k = 0; k < results.size(); ++k) {
     if (!results[k].simulated || results[k].result.status != Status::ok) {
       status = results[k].status;
       message = "case " + c.cases[k].name + ": " + results[k].message;
       return true;
     }
+    if (const std::string why = unmet_requirement(study.require, results[k].result); !why.empty()) {
+      status = kUnmetRequire;
+      message = "case " + c.cases[k].name + ": " + why;
+      return true;
+    }
+  }
   return false;
 }
 
@@ -119,7 +127,7 @@ json run_calibrate_nlopt(const OptimizeStudy& study, const RunSettings& settings
     const std::vector<sweep::PointResult> results = evaluator.evaluate(case_points(study, x), case_threads);
     Evaluation e;
     e.objective = 0;
-    if (first_failure(c, results, e.status, e.message)) e.ok = false;
+    if (first_failure(study, results, e.status, e.message)) e.ok = false;
     for (const TargetFit& f : fit_targets(c, results)) {
       e.outputs.push_back(f.value);
       e.objective += f.weighted_square;
@@ -219,7 +227,7 @@ json run_calibrate_least_squares(const OptimizeStudy& study, const RunSettings& 
       const std::vector<sweep::PointResult> results(all.begin() + static_cast<std::ptrdiff_t>(k * cases),
                                                     all.begin() + static_cast<std::ptrdiff_t>((k + 1) * cases));
       ResidualEvaluation& e = out[k];
-      if (first_failure(c, results, e.status, e.message)) e.ok = false;
+      if (first_failure(study, results, e.status, e.message)) e.ok = false;
       const std::vector<TargetFit> fits = fit_targets(c, results);
       for (std::size_t i = 0; i < fits.size(); ++i) {
         e.outputs.push_back(fits[i].value);

@@ -45,6 +45,12 @@ json run_design(const OptimizeStudy& study, const RunSettings& settings) {
       e.ok = false;
       return e;
     }
+    if (const std::string why = unmet_requirement(study.require, r.result); !why.empty()) {
+      e.ok = false;
+      e.status = kUnmetRequire;
+      e.message = why;
+      return e;
+    }
     const double y = m.objective->get(r.result);
     e.objective = maximize ? -y : y;
     for (const Constraint& c : m.constraints) {

@@ -6,6 +6,8 @@
 #include "sweep/files.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 
 namespace jumpsim::optim {
 
@@ -96,6 +98,97 @@ std::string history_csv(const SearchSpec& s, const std::vector<std::string>& out
     row.push_back(rec.evaluation.status);
     row.push_back(rec.evaluation.message);
     out += csv_line(row);
+  }
+  return out;
+}
+
+namespace {
+
+// A number for a person: 6 significant digits ("nan" for null).
+std::string shown(const json& v) {
+  if (!v.is_number()) return v.is_boolean() ? (v.get<bool>() ? "true" : "false") : v.is_string() ? v.get<std::string>() : "nan";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v.get<double>());
+  return buf;
+}
+
+std::string assignments(const json& parameters) {
+  std::string out;
+  for (const auto& [name, value] : parameters.items()) out += (out.empty() ? "" : ", ") + name + " = " + shown(value);
+  return out;
+}
+
+void root_lines(const json& r, const std::string& prefix, std::vector<std::string>& out) {
+  const std::string name = r.value("name", std::string("x")), output = r.value("output", std::string("output"));
+  const json& roots = r.at("roots");
+  if (roots.empty()) {
+    out.push_back(prefix + "no root of " + output + " in " + name + " = " + shown(r.at("bounds")[0]) + " .. " + shown(r.at("bounds")[1]) +
+                  (r.contains("message") ? "; " + r["message"].get<std::string>() : ""));
+    return;
+  }
+  for (std::size_t k = 0; k < roots.size(); ++k) {
+    const json& root = roots[k];
+    out.push_back(prefix + "root " + std::to_string(k) + ": " + name + " = " + shown(root.at("value")) + " (" +
+                  root.at("kind").get<std::string>() + "), " + output + " = " + shown(root.at("output")));
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> answer_lines(const json& result, std::size_t worst_residuals) {
+  std::vector<std::string> out;
+  const std::string mode = result.value("mode", std::string());
+  if (mode == "zero_crossing") {
+    if (!result.contains("curve")) {
+      root_lines(result, "", out);
+      return out;
+    }
+    const std::string trace = result.at("trace").at("name").get<std::string>();
+    for (const json& entry : result.at("curve")) {
+      json r = entry;
+      r["name"] = result.at("name");
+      r["output"] = result.at("output");
+      r["bounds"] = result.at("bounds");
+      root_lines(r, trace + " = " + shown(entry.at(trace)) + ": ", out);
+    }
+    return out;
+  }
+  if (mode == "minimize" || mode == "maximize") {
+    const json& best = result.at("best");
+    if (best.is_null()) {
+      out.push_back("no best point: " + result.value("message", std::string("every evaluation failed")));
+      return out;
+    }
+    const std::string objective = result.at("objective").get<std::string>();
+    out.push_back(std::string("best") + (best.value("feasible", false) ? "" : " (infeasible)") + ": " + objective + " = " +
+                  shown(best.at(objective)) + " at " + assignments(best.at("parameters")));
+    for (const json& c : best.at("constraints"))
+      out.push_back("  " + c.at("constraint").get<std::string>() + ": " + shown(c.at("value")) +
+                    (c.at("satisfied").get<bool>() ? " (met)" : " (violated)"));
+    return out;
+  }
+  if (mode == "calibrate") {
+    const json& fitted = result.at("fitted");
+    if (fitted.is_null()) {
+      out.push_back("nothing fitted: " + result.value("message", std::string("every evaluation failed")));
+      return out;
+    }
+    out.push_back("fitted: objective " + shown(result.at("objective")) + " (sum of weighted squares)");
+    for (const auto& [name, value] : fitted.items()) out.push_back("  " + name + " = " + shown(value));
+    std::vector<const json*> rows;
+    for (const json& r : result.at("residuals")) rows.push_back(&r);
+    auto square = [](const json* r) {
+      const json& w = r->at("weighted_square");
+      return w.is_number() ? w.get<double>() : HUGE_VAL;
+    };
+    std::stable_sort(rows.begin(), rows.end(), [&](const json* a, const json* b) { return square(a) > square(b); });
+    if (rows.size() > worst_residuals) rows.resize(worst_residuals);
+    out.push_back("worst residuals:");
+    for (const json* r : rows)
+      out.push_back("  " + r->at("case").get<std::string>() + " " + r->at("output").get<std::string>() + " = " + shown(r->at("value")) +
+                    ", target " + r->at("side").get<std::string>() + " " + shown(r->at("target")) + ", residual " +
+                    shown(r->at("residual")) + ", weighted square " + shown(r->at("weighted_square")) + ", " +
+                    r->at("status").get<std::string>());
   }
   return out;
 }

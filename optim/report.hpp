@@ -36,4 +36,9 @@ void write_file(const std::string& path, const std::string& text);
 std::string history_csv(const SearchSpec& s, const std::vector<std::string>& output_columns, const std::vector<Record>& history,
                         const std::string& objective_column = "nlopt_objective");
 
+// The answer of a result JSON (run_optimize_study's), in lines for a person, numbers in the
+// JSON's units: each root with its kind; or the best point, its objective and each
+// constraint's value; or the fitted parameters and the residual table's worst rows.
+std::vector<std::string> answer_lines(const nlohmann::json& result, std::size_t worst_residuals = 5);
+
 }  // namespace jumpsim::optim

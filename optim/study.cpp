@@ -151,6 +151,8 @@ class StudyBuilder {
     const std::string name = r.string(key);
     const sweep::OutputField* f = sweep::find_output(name);
     if (!f) r.fail(key, "unknown output '" + name + "' (known: " + sweep::known_output_names() + ")");
+    if (f->kind == sweep::OutputKind::category)
+      r.fail(key, "'" + name + "' is a category, not a number; ask for it with \"require\": {\"" + name + "\": ...}");
     return f;
   }
 
@@ -182,12 +184,42 @@ class StudyBuilder {
     else r.fail("mode", "unknown mode '" + mode + "' (known: zero_crossing, minimize, maximize, calibrate)");
     if (s_.goal == Goal::zero_crossing) read_zero_crossing(r);
     else read_search(r);
+    read_require(r);
     r.finish();
+  }
+
+  void read_require(Reader& r) {
+    const json* block = r.optional("require");
+    if (!block) return;
+    if (!block->is_object()) r.fail("require", "expected an object of outcomes, like {\"relocked\": true}");
+    for (const auto& [name, value] : block->items()) {
+      const std::string where = join(r.at("require"), name);
+      const sweep::OutputField* f = sweep::find_output(name);
+      if (!f || f->kind == sweep::OutputKind::number)
+        throw InputError(file_, where, "'" + name + "' is not an outcome a point can be required to have (outcomes: relocked, no_flip, epj_end)");
+      Requirement q;
+      q.output = f;
+      if (f->kind == sweep::OutputKind::boolean) {
+        if (!value.is_boolean()) throw InputError(file_, where, "expected true or false, got " + sweep::category(value));
+        q.value = value.get<bool>() ? 1 : 0;
+      } else {
+        const auto& names = *f->categories;
+        const auto it = value.is_string() ? std::find(names.begin(), names.end(), value.get<std::string>()) : names.end();
+        if (it == names.end()) {
+          std::string known;
+          for (const std::string& n : names) known += (known.empty() ? "" : ", ") + n;
+          throw InputError(file_, where, "expected one of " + known + ", got " + value.dump());
+        }
+        q.value = static_cast<double>(it - names.begin());
+      }
+      q.text = name + " = " + sweep::output_text(*f, q.value);
+      s_.require.push_back(q);
+    }
   }
 
   void read_zero_crossing(Reader& r) {
     ZeroCrossingSpec& z = s_.zero;
-    z.param.param = r.string("param");
+    z.param.param = resolve_names(s_.model_document, r.string("param"));
     check_varied(r, "param", z.param.param);
     z.param.name = r.has("name") ? r.string("name") : last_token(z.param.param);
     if (!r.has("name")) r.optional("name");
@@ -215,7 +247,7 @@ class StudyBuilder {
   void read_trace(const json& j, const std::string& where) {
     Reader r(j, where, file_);
     Trace t;
-    t.param = r.string("param");
+    t.param = resolve_names(s_.model_document, r.string("param"));
     check_varied(r, "param", t.param);
     if (t.param == s_.zero.param.param) r.fail("param", t.param + " is the parameter whose roots are traced; trace another one");
     t.name = r.has("name") ? r.string("name") : last_token(t.param);
@@ -240,7 +272,7 @@ class StudyBuilder {
   Parameter read_parameter(const json& j, const std::string& where, const std::set<std::string>& taken) {
     Reader r(j, where, file_);
     Parameter p;
-    p.param = r.string("param");
+    p.param = resolve_names(s_.model_document, r.string("param"));
     check_varied(r, "param", p.param);
     p.name = r.has("name") ? r.string("name") : last_token(p.param);
     if (!r.has("name")) r.optional("name");
@@ -515,6 +547,15 @@ class StudyBuilder {
 };
 
 }  // namespace
+
+std::string unmet_requirement(const std::vector<Requirement>& require, const Result& r) {
+  for (const Requirement& q : require) {
+    const double v = q.output->get(r);
+    if (!(v == q.value))
+      return std::string(q.output->name) + " is " + sweep::output_text(*q.output, v) + ", required " + sweep::output_text(*q.output, q.value);
+  }
+  return "";
+}
 
 OptimizeStudy load_optimize_study(const std::string& path) {
   try {

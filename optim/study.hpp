@@ -33,6 +33,8 @@
 //   "stopval" }, "constraint_tol" (default 1e-8), "failures": { "penalty",
 //   "max_consecutive" (default 10) }; the history of every evaluation goes to output.csv
 //   (default results/<stem>.history.csv).
+// Every mode: "require": { output: value } (booleans and categories: "relocked", "no_flip",
+//   "epj_end"), outcomes a point (every case of a calibration) must have to count.
 #pragma once
 
 #include "core/load.hpp"
@@ -78,6 +80,18 @@ struct Constraint {
   double bound = 0;
   std::string text;  // "omega_final <= 0.05"
 };
+
+// "require": { "relocked": true, "epj_end": "on_stop" }: outcomes a point must have. A point
+// without them fails (status "unmet_require") like one whose asked outputs are undefined; by
+// default only those and the failure statuses fail a point, whatever the EPJ did.
+struct Requirement {
+  const sweep::OutputField* output = nullptr;  // a boolean or a category
+  double value = 0;                            // as output->get gives it
+  std::string text;                            // "relocked = true"
+};
+inline constexpr const char* kUnmetRequire = "unmet_require";
+// "" if r meets every requirement, else why not ("relocked is false, required true").
+std::string unmet_requirement(const std::vector<Requirement>& require, const Result& r);
 
 struct FailurePolicy {
   std::optional<double> penalty;  // objective at a failed point (minimisation sense); default: worst seen + its spread
@@ -171,6 +185,7 @@ struct OptimizeStudy {
   SearchSpec search;
   MinimizeSpec minimize;
   CalibrateSpec calibrate;
+  std::vector<Requirement> require;
   std::string csv;           // trace CSV (zero_crossing with trace) or history CSV; "" if none
   std::string fitted_model;  // calibrate
 };

@@ -15,12 +15,19 @@ using nlohmann::json;
 
 namespace {
 
-Sample sample_of(double x, const sweep::PointResult& r, const sweep::OutputField& output) {
+// A completed jump gives the output; one without the study's required outcomes is a failed
+// sample (unmet_require), like one whose output did not happen.
+Sample sample_of(double x, const sweep::PointResult& r, const sweep::OutputField& output, const std::vector<Requirement>& require) {
   Sample s;
   s.x = x;
   s.status = r.status;
   s.message = r.message;
   if (r.simulated && r.result.status == Status::ok) {
+    if (const std::string why = unmet_requirement(require, r.result); !why.empty()) {
+      s.status = kUnmetRequire;
+      s.message = why;
+      return s;
+    }
     s.f = output.get(r.result);
     if (!s.ok()) {
       s.status = "nan_output";
@@ -38,13 +45,13 @@ RootReport roots_with(const OptimizeStudy& study, const sweep::PointEvaluator& e
     v.push_back({z.param.param, x});
     return v;
   };
-  const PointFn point = [&](double x) { return sample_of(x, evaluator.evaluate(values_at(x)), *z.output); };
+  const PointFn point = [&](double x) { return sample_of(x, evaluator.evaluate(values_at(x)), *z.output, study.require); };
   const BatchFn batch = [&](const std::vector<double>& xs) {
     std::vector<sweep::PointValues> points;
     for (double x : xs) points.push_back(values_at(x));
     const std::vector<sweep::PointResult> results = evaluator.evaluate(points, threads);
     std::vector<Sample> out;
-    for (std::size_t i = 0; i < xs.size(); ++i) out.push_back(sample_of(xs[i], results[i], *z.output));
+    for (std::size_t i = 0; i < xs.size(); ++i) out.push_back(sample_of(xs[i], results[i], *z.output, study.require));
     return out;
   };
   RootSettings settings = z.roots;

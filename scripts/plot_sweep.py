@@ -73,10 +73,11 @@ KNOWN_OUTPUTS = [
     "jump_distance", "landing_pitch", "t_release", "t_takeoff", "t_relock", "t_apex", "t_land",
     "angular_momentum_takeoff", "energy_stored", "energy_kinetic_takeoff", "energy_dissipated",
     "energy_drift", "max_constraint_residual", "steps", "rhs_evaluations", "no_flip",
+    "epj_end", "relocked", "omega_landing_body", "angular_momentum_landing",
 ]
 
 STATUS_MARKERS = {
-    "no_takeoff": "v", "slip": "s", "no_relock": "D", "timeout": "P",
+    "no_takeoff": "v", "slip": "s", "timeout": "P",
     "solver_failure": "X", "invalid_model": "x", "internal_error": "*",
 }
 
@@ -126,6 +127,9 @@ OUTPUT_UNITS = {
     "steps": Unit("Solver steps"),
     "rhs_evaluations": Unit("Right-hand side evaluations"),
     "no_flip": Unit("Lands without flipping", 1, "", boolean=True),
+    "relocked": Unit("EPJ relocked in flight", 1, "", boolean=True),
+    "omega_landing_body": Unit("Body angular velocity at landing", 1, "rad/s", signed=True),
+    "angular_momentum_landing": Unit("Angular momentum at landing", 1, "kg m²/s", signed=True),
 }
 
 LENGTH_KEYS = {"joint_x", "joint_y", "natural_length", "l_oc", "l_od", "foot_x"}

@@ -48,7 +48,7 @@ void format_row(std::string& out, std::uint64_t index, const Study& study, const
   }
   for (const OutputField* f : study.outputs) {
     out += ',';
-    append_value(out, r ? f->get(*r) : kNaN, f->kind == OutputKind::boolean);
+    out += output_text(*f, r ? f->get(*r) : kNaN);
   }
   out += ',';
   out += status;
@@ -98,6 +98,7 @@ Columns columns_of(std::string_view header) {
   c.status = names.size() - 2;
   for (std::size_t i = 0; i < names.size(); ++i)
     if (names[i] == kNoFlip) c.no_flip = static_cast<std::ptrdiff_t>(i);
+    else if (names[i] == kEpjEnd) c.epj_end = static_cast<std::ptrdiff_t>(i);
   return c;
 }
 
@@ -109,6 +110,8 @@ bool parse_row(std::string_view line, const Columns& columns, std::vector<std::s
   row.status = fields[columns.status];
   if (row.status.empty()) return false;
   row.no_flip = columns.no_flip < 0 ? NoFlip::absent : no_flip_of_text(fields[static_cast<std::size_t>(columns.no_flip)]);
+  if (columns.epj_end < 0) row.epj_end.clear();
+  else row.epj_end = fields[static_cast<std::size_t>(columns.epj_end)];
   return true;
 }
 
@@ -174,7 +177,7 @@ ExistingCsv scan_csv(const std::string& path, const std::string& header, const S
         throw InputError(path, "", "line " + std::to_string(line_number) + " (index " + std::to_string(row.index) + ") " + why +
                                        "; the file was edited or is another study's");
     }
-    e.tally.add(row.status, row.no_flip);
+    e.tally.add(row.status, row.no_flip, row.epj_end);
     ++e.rows;
     e.complete_bytes = in.complete_bytes();
   }

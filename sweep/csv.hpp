@@ -2,7 +2,7 @@
 //
 // Columns: index, one per axis (its name), the requested outputs, status, message. Numbers are
 // core's format_number (shortest text that reads back as the same double; NaN is "nan"),
-// booleans true/false. The message is quoted when it holds a comma, a quote or leading or
+// booleans true/false, categories (epj_end) their name. The message is quoted when it holds a comma, a quote or leading or
 // trailing blanks (RFC 4180, quotes doubled); line breaks in it are written as \n and \r,
 // so every row is exactly one line ending in '\n'. A file is complete up to its last '\n';
 // anything after it is a torn row (the process died while writing).
@@ -38,6 +38,7 @@ bool split_csv_line(std::string_view line, std::vector<std::string>& fields);
 struct Columns {
   std::size_t count = 0, status = 0;
   std::ptrdiff_t no_flip = -1;  // -1: not reported
+  std::ptrdiff_t epj_end = -1;  // -1: not reported
 };
 Columns columns_of(std::string_view header_without_newline);
 
@@ -45,6 +46,7 @@ struct ParsedRow {
   std::uint64_t index = 0;
   std::string status;
   NoFlip no_flip = NoFlip::absent;
+  std::string epj_end;  // the cell; "" if not reported
 };
 // false if the line is not a row with these columns.
 bool parse_row(std::string_view line, const Columns& columns, std::vector<std::string>& scratch, ParsedRow& row);

@@ -109,6 +109,7 @@ struct Row {
   std::string text;
   const char* status = "";
   NoFlip no_flip = NoFlip::absent;
+  const char* epj_end = "";  // the row's epj_end cell, "" when not reported (static storage)
   bool ready = false;
 };
 
@@ -132,6 +133,7 @@ class ReorderWindow {
     std::swap(slot.text, row.text);
     slot.status = row.status;
     slot.no_flip = row.no_flip;
+    slot.epj_end = row.epj_end;
     slot.ready = true;
     const std::uint64_t before = next_;
     for (Row* r = &slots_[next_ % slots_.size()]; r->ready; r = &slots_[next_ % slots_.size()]) {
@@ -160,9 +162,10 @@ class PointEvaluator {
   PointEvaluator(const Study& study, const SimulateFn& simulate)
       : study_(study), simulate_(simulate), document_(study.model_document), values_(study.axes.size()) {
     for (const auto& p : study.axis_pointers) slots_.push_back(&document_.at(p));
-    no_flip_ = nullptr;
-    for (const OutputField* f : study.outputs)
-      if (f->kind == OutputKind::boolean && std::string_view(f->name) == kNoFlip) no_flip_ = f;
+    for (const OutputField* f : study.outputs) {
+      if (std::string_view(f->name) == kNoFlip) no_flip_ = f;
+      if (std::string_view(f->name) == kEpjEnd) epj_end_ = f;
+    }
   }
 
   void evaluate(std::uint64_t index, Row& row) {
@@ -172,6 +175,7 @@ class PointEvaluator {
       else *slots_[a] = values_[a];
     }
     row.no_flip = no_flip_ ? NoFlip::unknown : NoFlip::absent;
+    row.epj_end = epj_end_ ? "nan" : "";
     std::optional<Model> model;
     try {
       model.emplace(load_model(document_, study_.model_file));
@@ -184,6 +188,7 @@ class PointEvaluator {
       const Result r = simulate_(*model);
       row.status = status_name(r.status);
       if (no_flip_) row.no_flip = no_flip_of(no_flip_->get(r));
+      if (epj_end_ && r.epj_end != EpjEnd::none) row.epj_end = epj_end_name(r.epj_end);
       format_row(row.text, index, study_, values_.data(), &r, row.status, r.message);
     } catch (const std::exception& e) {
       failed(index, row, kInternalError, e.what());
@@ -201,7 +206,8 @@ class PointEvaluator {
   nlohmann::json document_;
   std::vector<nlohmann::json*> slots_;
   std::vector<double> values_;
-  const OutputField* no_flip_;
+  const OutputField* no_flip_ = nullptr;
+  const OutputField* epj_end_ = nullptr;
 };
 
 // Whether the file is empty or holds only a prefix of the header line (with its newline).
@@ -238,7 +244,7 @@ ResumePoint find_resume_point(const Study& study, const RunOptions& opt, const s
   const ManifestInfo info = read_manifest(mpath);
   if (info.hash != study.hash)
     throw InputError(mpath, "/hash", opt.csv + " holds another study's results (hash " + info.hash + ", this study " + study.hash +
-                                          "); run without --resume to start over");
+                                          "); start over with --overwrite");
   if (!(info.shard == opt.shard))
     throw InputError(mpath, "/shard", "written by shard " + std::to_string(info.shard.index) + "/" + std::to_string(info.shard.count) +
                                            ", not by " + std::to_string(opt.shard.index) + "/" + std::to_string(opt.shard.count));
@@ -257,6 +263,29 @@ ResumePoint find_resume_point(const Study& study, const RunOptions& opt, const s
   return rp;
 }
 
+// Without --resume or --overwrite, a CSV whose manifest says its run did not complete (it was
+// interrupted, killed, or is a shard of another run) is not wiped: that would lose its rows.
+void refuse_to_wipe_unfinished(const RunOptions& opt, const std::string& header) {
+  const std::string mpath = manifest_path(opt.csv);
+  std::error_code ec;
+  if (!fs::exists(mpath, ec) || !fs::exists(opt.csv, ec) || holds_no_rows(opt.csv, header)) return;
+  nlohmann::json manifest;
+  try {
+    manifest = read_json_file(mpath);
+  } catch (const InputError&) {
+    manifest = nullptr;  // unreadable: nothing says the rows are complete
+  }
+  const nlohmann::json* completed = manifest.is_object() && manifest.contains("completed") ? &manifest["completed"] : nullptr;
+  if (completed && completed->is_boolean() && completed->get<bool>()) return;
+  std::string state = "incomplete";
+  if (manifest.is_object() && manifest.value("interrupted", false)) state = "interrupted";
+  std::string rows;
+  if (manifest.is_object() && manifest.contains("rows") && manifest.contains("points"))
+    rows = " (" + manifest["rows"].dump() + " of " + manifest["points"].dump() + " rows)";
+  throw InputError(opt.csv, "", "holds an " + state + " run" + rows + ", says " + mpath +
+                                    "; continue it with --resume, or start over with --overwrite");
+}
+
 }  // namespace
 
 RunReport run_study(const Study& study, const RunOptions& opt) {
@@ -273,6 +302,8 @@ RunReport run_study(const Study& study, const RunOptions& opt) {
   if (regular) refuse_input_as_output(mpath, inputs);
   else if (opt.resume) throw InputError(opt.csv, "", "is not a regular file, so there is nothing to resume");
   LockedFile csv_file(opt.csv);  // before anything reads it: a second writer is refused here
+  if (opt.resume && opt.overwrite) throw std::invalid_argument("run_study: resume and overwrite together");
+  if (regular && !opt.resume && !opt.overwrite) refuse_to_wipe_unfinished(opt, header);
 
   RunReport report;
   report.points = points;
@@ -326,7 +357,7 @@ RunReport run_study(const Study& study, const RunOptions& opt) {
       io_failed = true;
       return;
     }
-    tally.add(row.status, row.no_flip);
+    tally.add(row.status, row.no_flip, row.epj_end);
     progress.update(tally.rows());
   };
 

@@ -42,6 +42,9 @@ struct RunOptions {
   bool csv_from_study = true;      // an unwritable path is reported at the study's /output/csv, else as the path itself
   int threads = 0;                 // 0: OpenMP's default (OMP_NUM_THREADS, else every core)
   bool resume = false;
+  // Start over even where the CSV's manifest says its run is unfinished (without it or
+  // resume, such a CSV is refused: its rows would be lost).
+  bool overwrite = false;
   Shard shard;                     // 0 of 1: the whole study
   bool quiet = false;              // no progress
   const std::atomic<bool>* stop = nullptr;  // when it turns true: hand out no more points, finish, flush

@@ -50,6 +50,7 @@ json manifest_json(const Manifest& m) {
       {"simulations_per_second", number_or_null(m.simulations_per_second)},
       {"statuses", m.tally.statuses_json()},
       {"no_flip", m.tally.no_flip_json()},
+      {"epj_end", m.tally.epj_end_json()},
       {"completed", m.completed},
       {"interrupted", m.interrupted},
       {"merged_from", m.merged_from},

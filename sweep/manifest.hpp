@@ -11,7 +11,8 @@
 //   rows             rows in the CSV; resumed_rows: rows found there when this run started
 //   threads, start_time, end_time (UTC, ISO 8601; end null while running), wall_time_s,
 //   simulations_per_second (this run's simulations over its wall time)
-//   statuses         rows per status; no_flip: {"true", "false", "unknown", "fraction_true"} or null
+//   statuses         rows per status; no_flip: {"true", "false", "unknown", "fraction_true"} or null;
+//                    epj_end: rows per way the EPJ ended {"relocked": n, "open": n, ...} or null
 //   completed        every point has its row; interrupted: stopped by SIGINT/SIGTERM
 //   merged_from      (merge only) the shards' CSVs and their run figures
 #pragma once

@@ -147,7 +147,7 @@ MergeReport merge_shards(const std::string& out, const std::vector<std::string>&
       if (row.index != g) throw InputError(s.csv, "", where + " has index " + std::to_string(row.index) + ", expected " + std::to_string(g));
       if (const std::string why = axis_mismatch(fields, g, points, axis_values); !why.empty())
         throw InputError(s.csv, "", where + " (index " + std::to_string(g) + ") " + why + "; the file was edited or is another study's");
-      report.tally.add(row.status, row.no_flip);
+      report.tally.add(row.status, row.no_flip, row.epj_end);
       buffer += line;
       buffer += '\n';
       if (buffer.size() >= (1u << 20)) flush();

@@ -1,12 +1,14 @@
 #include "outputs.hpp"
 
+#include <charconv>
 #include <cmath>
+#include <iterator>
 
 namespace jumpsim::sweep {
 
 const std::vector<std::string>& status_order() {
   static const std::vector<std::string> order{status_name(Status::ok),        status_name(Status::no_takeoff),
-                                              status_name(Status::slip),      status_name(Status::no_relock),
+                                              status_name(Status::slip),
                                               status_name(Status::timeout),   status_name(Status::solver_failure),
                                               kInvalidModel,                  kInternalError};
   return order;
@@ -14,9 +16,13 @@ const std::vector<std::string>& status_order() {
 
 namespace {
 
-double no_flip(const Result& r) {
-  if (!std::isfinite(r.landing_pitch)) return kNaN;
-  return std::abs(r.landing_pitch) < M_PI / 2 ? 1.0 : 0.0;
+double no_flip_output(const Result& r) { return no_flip(r); }
+double relocked_output(const Result& r) { return relocked(r); }
+double epj_end_output(const Result& r) { return r.epj_end == EpjEnd::none ? kNaN : static_cast<double>(static_cast<int>(r.epj_end) - 1); }
+
+const std::vector<std::string>& epj_end_categories() {
+  static const std::vector<std::string> names(std::begin(kEpjEndNames), std::end(kEpjEndNames));
+  return names;
 }
 
 // How long the EPJ stays open once the robot is in the air (relock - take-off), and how long
@@ -31,6 +37,10 @@ double epj_widest_after_takeoff(const Result& r) { return r.t_epj_max_opening - 
 const std::vector<OutputField>& output_fields() {
   static const std::vector<OutputField> fields{
       JUMPSIM_FIELD(omega_final),
+      OutputField{kEpjEnd, OutputKind::category, epj_end_output, &epj_end_categories()},
+      OutputField{"relocked", OutputKind::boolean, relocked_output},
+      JUMPSIM_FIELD(omega_landing_body),
+      JUMPSIM_FIELD(angular_momentum_landing),
       JUMPSIM_FIELD(omega_takeoff_body),
       JUMPSIM_FIELD(omega_takeoff_leg),
       JUMPSIM_FIELD(jump_height),
@@ -56,12 +66,38 @@ const std::vector<OutputField>& output_fields() {
       JUMPSIM_FIELD(max_constraint_residual),
       JUMPSIM_FIELD(steps),
       JUMPSIM_FIELD(rhs_evaluations),
-      OutputField{kNoFlip, OutputKind::boolean, no_flip},
+      OutputField{kNoFlip, OutputKind::boolean, no_flip_output},
   };
   return fields;
 }
 
 #undef JUMPSIM_FIELD
+
+std::string output_text(const OutputField& f, double value) {
+  if (std::isnan(value)) return "nan";
+  switch (f.kind) {
+    case OutputKind::number: break;
+    case OutputKind::boolean: return value != 0 ? "true" : "false";
+    case OutputKind::category: {
+      const auto i = static_cast<std::size_t>(value);
+      if (f.categories && value >= 0 && i < f.categories->size()) return (*f.categories)[i];
+      break;
+    }
+  }
+  return format_number(value);
+}
+
+double output_value(const OutputField& f, std::string_view cell) {
+  if (f.kind == OutputKind::boolean) return cell == "true" ? 1.0 : cell == "false" ? 0.0 : kNaN;
+  if (f.kind == OutputKind::category && f.categories) {
+    for (std::size_t i = 0; i < f.categories->size(); ++i)
+      if (cell == (*f.categories)[i]) return static_cast<double>(i);
+    return kNaN;
+  }
+  double x = kNaN;
+  const auto res = std::from_chars(cell.data(), cell.data() + cell.size(), x);
+  return res.ec == std::errc() && res.ptr == cell.data() + cell.size() ? x : kNaN;
+}
 
 const OutputField* find_output(std::string_view name) {
   for (const OutputField& f : output_fields())

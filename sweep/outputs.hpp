@@ -17,20 +17,32 @@ inline constexpr const char* kInternalError = "internal_error";  // the simulato
 // Display order of statuses in summaries; statuses not listed here follow alphabetically.
 const std::vector<std::string>& status_order();
 
-enum class OutputKind { number, boolean };
+enum class OutputKind { number, boolean, category };
 
 struct OutputField {
   const char* name;
   OutputKind kind;
-  double (*get)(const Result&);  // NaN when the quantity did not happen; booleans are 0 or 1
+  // NaN when the quantity did not happen; booleans are 0 or 1, a category the index of its
+  // name in `categories`.
+  double (*get)(const Result&);
+  const std::vector<std::string>* categories = nullptr;
 };
 
+// An output's value as the CSV writes it: core's format_number, true/false, or the category's
+// name ("nan" for NaN in every kind).
+std::string output_text(const OutputField& f, double value);
+// The value a CSV cell stands for (the inverse of output_text; NaN if it is none of them).
+double output_value(const OutputField& f, std::string_view cell);
+
 // Every output a study may ask for, in documentation order. "no_flip" is derived:
-// |landing_pitch| < pi/2 (true/false), NaN when the robot did not land.
+// |landing_pitch| < pi/2 (true/false), NaN when the robot did not land. "epj_end" is how the
+// EPJ ended (shut, relocked, on_stop, open; NaN without an EPJ), "relocked" whether it
+// relocked in flight.
 const std::vector<OutputField>& output_fields();
 const OutputField* find_output(std::string_view name);  // nullptr if unknown
 std::string known_output_names();                       // "a, b, c" for messages
 
 inline constexpr const char* kNoFlip = "no_flip";
+inline constexpr const char* kEpjEnd = "epj_end";
 
 }  // namespace jumpsim::sweep

@@ -3,6 +3,7 @@
 #include "core/load.hpp"
 #include "study_reader.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <set>
@@ -112,7 +113,7 @@ class StudyBuilder {
       r.fail("name", "'" + a.name + "' is reserved for another column");
     for (const Axis& other : s_.axes)
       if (other.name == a.name) r.fail("name", "two axes are named '" + a.name + "'");
-    a.param = r.string("param");
+    a.param = resolve_names(s_.model_document, r.string("param"));  // by name or index
     const json& target = model_value(model_, s_.model_document, a.param, file_, r.at("param"));
     const json::json_pointer parsed(a.param);
     if (target.is_boolean()) a.boolean = true;
@@ -303,6 +304,41 @@ Study load_study(const std::string& path) {
     throw;
   } catch (const json::exception& e) {  // a shape we did not anticipate is still the user's
     throw InputError(path, "", std::string("malformed study: ") + e.what());
+  }
+}
+
+AxisExtremes axis_extremes(const Study& study, std::size_t a) {
+  const Axis& axis = study.axes[a];
+  AxisExtremes e{HUGE_VAL, -HUGE_VAL};
+  auto take = [&](double v) {
+    e.lo = std::min(e.lo, v);
+    e.hi = std::max(e.hi, v);
+  };
+  if (!is_sampled(study.mode)) {
+    for (std::uint64_t k = 0; k < axis.size(); ++k) take(axis.value(k));
+    return e;
+  }
+  std::vector<double> values(study.axes.size());
+  for (std::uint64_t i = 0; i < study.points.size(); ++i) {
+    study.points.values(i, values.data());
+    take(values[a]);
+  }
+  return e;
+}
+
+void check_axis_extremes(const Study& study) {
+  for (std::size_t a = 0; a < study.axes.size(); ++a) {
+    const Axis& axis = study.axes[a];
+    const AxisExtremes e = axis_extremes(study, a);
+    for (const double v : {e.lo, e.hi}) {
+      const json value = axis.boolean ? json(v != 0) : json(v);
+      const std::string label = "axis '" + axis.name + "' = " + value.dump();
+      try {
+        (void)load_model_explained(study.model_document, {Override{axis.param, value}}, {label}, study.model_file);
+      } catch (const InputError& error) {
+        throw InputError(study.file, "/sweep/axes/" + std::to_string(a), "at " + axis.name + " = " + value.dump() + ": " + error.what());
+      }
+    }
   }
 }
 

@@ -51,6 +51,17 @@ struct Study {
 
 Study load_study(const std::string& path);
 
+// The smallest and largest value an axis takes over the study's points.
+struct AxisExtremes {
+  double lo, hi;
+};
+AxisExtremes axis_extremes(const Study& study, std::size_t axis);
+
+// The model (after "set") loads and assembles at every axis's extreme values, one axis at a
+// time (jumpsim validate); else an InputError at the axis in the study that says which value
+// fails, why, and (core's load_model_explained) which joint angle would make it assemble.
+void check_axis_extremes(const Study& study);
+
 // The points of a study from its resolved JSON (a manifest's "study", as Study::resolved
 // writes it), so that a merge can check each row against its index; an InputError at
 // `where` in `file` if it is not one.

@@ -54,7 +54,12 @@ const json* StudyReader::optional(const std::string& key) {
 
 const json& StudyReader::required(const std::string& key) {
   const json* v = optional(key);
-  if (!v) fail(key, "missing required value");
+  if (!v) {
+    // A misspelt key explains the missing one: the typo is the error to fix.
+    for (const auto& [typed, value] : j_.items())
+      if (!used_.count(typed) && near_miss(typed, key)) fail(typed, "unknown key; did you mean \"" + key + "\"?");
+    fail(key, "missing required value");
+  }
   return *v;
 }
 
@@ -92,8 +97,12 @@ std::uint64_t StudyReader::whole(const std::string& key, std::uint64_t fallback,
 }
 
 void StudyReader::finish() const {
-  for (const auto& [key, value] : j_.items())
-    if (!used_.count(key)) fail(key, "unknown key");
+  for (const auto& [key, value] : j_.items()) {
+    if (used_.count(key)) continue;
+    for (const std::string& known : used_)
+      if (!j_.contains(known) && near_miss(key, known)) fail(key, "unknown key; did you mean \"" + known + "\"?");
+    fail(key, "unknown key");
+  }
 }
 
 StudyModel read_study_model(StudyReader& root) {
@@ -134,11 +143,12 @@ std::vector<Override> read_assignments(const StudyModel& m, const json& set, con
                                        json& document) {
   StudyReader r(set, where, study_file);
   std::vector<Override> out;
-  for (const auto& [pointer, value] : set.items()) {
-    r.optional(pointer);
-    const json& target = model_value(m, document, pointer, study_file, r.at(pointer));
+  for (const auto& [written, value] : set.items()) {
+    r.optional(written);
+    const std::string pointer = resolve_names(document, written);  // by name or index
+    const json& target = model_value(m, document, pointer, study_file, r.at(written));
     if (category(target) != category(value))
-      r.fail(pointer, "expected a " + category(target) + " like the model's value, got " + std::string(value.type_name()));
+      r.fail(written, "expected a " + category(target) + " like the model's value, got " + std::string(value.type_name()));
     out.push_back({pointer, value});
     document[json::json_pointer(pointer)] = value;
   }

@@ -19,11 +19,23 @@ NoFlip no_flip_of_text(std::string_view cell) {
   return NoFlip::unknown;
 }
 
-void Tally::add(std::string_view status, NoFlip no_flip) {
-  ++rows_;
-  auto it = std::find_if(counts_.begin(), counts_.end(), [&](const auto& c) { return c.first == status; });
-  if (it == counts_.end()) counts_.emplace_back(std::string(status), 1);
+namespace {
+
+void count_in(std::vector<std::pair<std::string, std::uint64_t>>& counts, std::string_view key) {
+  auto it = std::find_if(counts.begin(), counts.end(), [&](const auto& c) { return c.first == key; });
+  if (it == counts.end()) counts.emplace_back(std::string(key), 1);
   else ++it->second;
+}
+
+}  // namespace
+
+void Tally::add(std::string_view status, NoFlip no_flip, std::string_view epj_end) {
+  if (!epj_end.empty()) {
+    has_epj_end_ = true;
+    count_in(epj_end_, epj_end == "nan" ? "unknown" : epj_end);
+  }
+  ++rows_;
+  count_in(counts_, status);
   if (no_flip != NoFlip::absent) {
     has_no_flip_ = true;
     ++flip_[static_cast<int>(no_flip) + 1];
@@ -70,6 +82,22 @@ std::string Tally::no_flip_text() const {
   std::snprintf(pct, sizeof pct, "%.1f%%", all ? 100.0 * static_cast<double>(flip_[2]) / static_cast<double>(all) : 0.0);
   return std::to_string(flip_[2]) + " of " + std::to_string(all) + " points (" + pct + ") landed without flipping, " +
          std::to_string(flip_[1]) + " flipped, " + std::to_string(flip_[0]) + " did not land";
+}
+
+nlohmann::json Tally::epj_end_json() const {
+  if (!has_epj_end_) return nullptr;
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [name, n] : epj_end_) j[name] = n;
+  return j;
+}
+
+std::string Tally::epj_end_text() const {
+  if (!has_epj_end_) return "";
+  auto sorted = epj_end_;
+  std::sort(sorted.begin(), sorted.end());  // the same text whatever order the rows came in
+  std::string out;
+  for (const auto& [name, n] : sorted) out += (out.empty() ? "" : ", ") + name + " " + std::to_string(n);
+  return out;
 }
 
 }  // namespace jumpsim::sweep

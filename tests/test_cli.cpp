@@ -74,7 +74,8 @@ json run_json(const std::vector<std::string>& extra = {}) {
   args.insert(args.end(), extra.begin(), extra.end());
   const CliResult r = run_cli(args);
   EXPECT_EQ(r.exit_code, 0) << describe(r);
-  EXPECT_EQ(r.err, "");
+  EXPECT_EQ(r.err.rfind("jumpsim run: ", 0), 0u) << r.err;  // the verdict, one line
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   try {
     return json::parse(r.out);  // one JSON value and nothing else
   } catch (const json::exception& e) {
@@ -266,8 +267,145 @@ TEST(Cli, ValidatePrototype) {
 TEST(Cli, RunPrintsASummary) {
   const CliResult r = run_cli({"run", prototype_path()});
   EXPECT_EQ(r.exit_code, 0) << describe(r);
-  EXPECT_EQ(r.err, "");
   EXPECT_EQ(r.out.rfind("status: ", 0), 0u) << r.out;
+  // In the JSON's units: metres and radians.
+  EXPECT_NE(r.out.find("  jump_height               "), std::string::npos) << r.out;
+  const std::string height = r.out.substr(r.out.find("  jump_height"), r.out.find('\n', r.out.find("  jump_height")) - r.out.find("  jump_height"));
+  EXPECT_EQ(height.substr(height.size() - 2), " m") << height;
+  EXPECT_NE(r.out.find("  epj_end                   relocked\n"), std::string::npos) << r.out;
+}
+
+// run ends with its answer on stderr: whether the robot flips, from the JSON's landing pitch.
+TEST(Cli, RunEndsWithItsVerdict) {
+  for (const double k : {1000.0, 3000.0}) {
+    const CliResult r = run_cli({"run", prototype_path(), "--json", "--set", "/epj/stiffness=" + json(k).dump()});
+    ASSERT_EQ(r.exit_code, 0) << describe(r);
+    const json j = json::parse(r.out);
+    const double pitch = j.at("landing_pitch");
+    ASSERT_EQ(j.at("no_flip"), std::abs(pitch) < M_PI / 2);
+    char expected[96];
+    if (j.at("no_flip").get<bool>())
+      std::snprintf(expected, sizeof expected, "jumpsim run: lands upright, pitch %.0f deg; ", pitch * 180 / M_PI);
+    else
+      std::snprintf(expected, sizeof expected, "jumpsim run: flips %s, %.1f turns; ", pitch < 0 ? "forward" : "backward", std::abs(pitch) / (2 * M_PI));
+    EXPECT_EQ(r.err.rfind(expected, 0), 0u) << r.err << " vs " << expected;
+  }
+}
+
+// --- See what runs: --write-model, validate of a study, the assembly hint. -------------------
+
+TEST(Cli, WriteModelRoundTrips) {
+  const test::TempDir dir;
+  const std::vector<std::string> sets{"--set", "/epj/stiffness=2222.5", "--set", "/bodies/0/mass=0.13"};
+  std::vector<std::string> args{"run", prototype_path(), "--json", "--write-model", dir.file("m.json")};
+  args.insert(args.end(), sets.begin(), sets.end());
+  const CliResult with_sets = run_cli(args);
+  ASSERT_EQ(with_sets.exit_code, 0) << describe(with_sets);
+  const json written = json::parse(slurp(dir.file("m.json")));
+  EXPECT_EQ(written["epj"]["stiffness"], 2222.5);
+  EXPECT_EQ(written["bodies"][0]["mass"], 0.13);
+  const CliResult again = run_cli({"run", dir.file("m.json"), "--json"});
+  ASSERT_EQ(again.exit_code, 0) << describe(again);
+  EXPECT_EQ(again.out, with_sets.out);  // the same bytes
+  EXPECT_EQ(again.err, with_sets.err);
+  // validate writes the same model.
+  std::vector<std::string> vargs{"validate", prototype_path(), "--write-model", dir.file("v.json")};
+  vargs.insert(vargs.end(), sets.begin(), sets.end());
+  ASSERT_EQ(run_cli(vargs).exit_code, 0);
+  EXPECT_EQ(slurp(dir.file("v.json")), slurp(dir.file("m.json")));
+  // Never over an input.
+  const CliResult over = run_cli({"run", prototype_path(), "--write-model", prototype_path()});
+  EXPECT_EQ(over.exit_code, kUserError) << describe(over);
+}
+
+TEST(Cli, ValidateAcceptsASweepStudy) {
+  const test::TempDir dir;
+  const json study = {{"model", prototype_path()},
+                      {"set", {{"/epj/enabled", true}}},
+                      {"sweep",
+                       {{"mode", "grid"},
+                        {"axes", json::array({{{"name", "k"}, {"param", "/epj/stiffness"}, {"linspace", {500, 3000, 6}}},
+                                              {{"name", "m"}, {"param", "/bodies/0/mass"}, {"values", {0.12, 0.1, 0.14}}}})},
+                        {"outputs", {"omega_final"}}}},
+                      {"output", {{"csv", dir.file("s.csv")}}}};
+  const CliResult r = run_cli({"validate", dir.write("s.json", study.dump()), "--write-model", dir.file("model.json")});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_NE(r.out.find("ok (sweep study, grid, 18 points;"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("k 500 .. 3000, m 0.1 .. 0.14"), std::string::npos) << r.out;
+  EXPECT_EQ(json::parse(slurp(dir.file("model.json")))["epj"]["enabled"], true);
+  EXPECT_FALSE(std::filesystem::exists(dir.file("s.csv")));  // nothing ran
+}
+
+TEST(Cli, ValidateOfAStudyNamesTheAxisValueThatDoesNotLoad) {
+  const test::TempDir dir;
+  const json study = {{"model", prototype_path()},
+                      {"sweep",
+                       {{"mode", "grid"},
+                        {"axes", json::array({{{"name", "k"}, {"param", "/epj/stiffness"}, {"values", {1500, 2000}}},
+                                              {{"name", "m"}, {"param", "/bodies/0/mass"}, {"values", {0.12, -0.1}}}})},
+                        {"outputs", {"omega_final"}}}},
+                      {"output", {{"csv", dir.file("s.csv")}}}};
+  const std::string path = dir.write("s.json", study.dump());
+  const CliResult r = run_cli({"validate", path});
+  EXPECT_TRUE(user_error(r, path, "/sweep/axes/1", "at m = -0.1: ")) << describe(r);
+  EXPECT_NE(r.err.find("must be positive (caused by axis 'm' = -0.1)"), std::string::npos) << r.err;
+}
+
+TEST(Cli, ValidateAcceptsAnOptimizeStudy) {
+  const CliResult r = run_cli({"validate", test::source_path("configs/zero_stiffness.json")});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_NE(r.out.find("ok (optimisation study, zero_crossing, 55 scan points)"), std::string::npos) << r.out;
+}
+
+// The tibia 0.9 mm shorter: the --set puts the body's tail under the ground. The message
+// names the --set and the crouch angle that fixes it, with a value that assembles.
+TEST(Cli, AnAssemblyFailureNamesTheSetAndTheAngleThatFixesIt) {
+  const std::string set = "/bodies/3/points/foot=[0.027,0]";
+  const CliResult r = run_cli({"validate", prototype_path(), "--set", set});
+  EXPECT_TRUE(user_error(r, prototype_path(), "/bodies/0/outline", "below the ground (caused by --set " + set + ")")) << describe(r);
+  const std::string marker = "; /joints/1/angle = ";
+  const auto at = r.err.find(marker);
+  ASSERT_NE(at, std::string::npos) << r.err;
+  const std::string value = r.err.substr(at + marker.size(), r.err.find(' ', at + marker.size()) - at - marker.size());
+  const CliResult fixed = run_cli({"validate", prototype_path(), "--set", set, "--set", "/joints/1/angle=" + value});
+  EXPECT_EQ(fixed.exit_code, 0) << describe(fixed);
+}
+
+// --- Dry runs: the study as it will run, nothing simulated, nothing written. -----------------
+
+TEST(Cli, SweepDryRunSimulatesNothing) {
+  const test::TempDir dir;
+  const json study = {{"model", prototype_path()},
+                      {"sweep",
+                       {{"mode", "grid"},
+                        {"axes", json::array({{{"name", "k"}, {"param", "/epj/stiffness"}, {"linspace", {500, 3000, 11}}},
+                                              {{"name", "epj"}, {"param", "/epj/enabled"}, {"values", {true, false}}}})},
+                        {"outputs", {"omega_final"}}}},
+                      {"output", {{"csv", dir.file("s.csv")}}}};
+  const CliResult r = run_cli({"sweep", dir.write("s.json", study.dump()), "--dry-run"});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j.at("points"), 22);
+  ASSERT_EQ(j.at("first_points").size(), 5u);
+  EXPECT_EQ(j["first_points"][0], json({{"index", 0}, {"k", 500.0}, {"epj", true}}));
+  EXPECT_EQ(j["first_points"][1], json({{"index", 1}, {"k", 500.0}, {"epj", false}}));
+  EXPECT_EQ(j.at("study").at("axes").size(), 2u);
+  EXPECT_NE(r.err.find("nothing simulated"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("s.csv")));
+  EXPECT_FALSE(std::filesystem::exists(dir.file("s.csv.json")));
+}
+
+TEST(Cli, OptimizeDryRunSimulatesNothing) {
+  const test::TempDir dir;
+  const json study = {{"model", prototype_path()},
+                      {"optimize", {{"mode", "zero_crossing"}, {"param", "/epj/stiffness"}, {"bounds", {1000, 2000}}, {"output", "omega_final"}, {"scan", 11}}}};
+  const CliResult r = run_cli({"optimize", dir.write("z.json", study.dump()), "--dry-run"});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j.at("scan_points"), 11);
+  EXPECT_EQ(j.at("first_points")[1], json({{"stiffness", 1100.0}}));
+  EXPECT_FALSE(j.contains("simulations"));
+  EXPECT_EQ(r.err, "jumpsim optimize: dry run: 11 scan points; nothing simulated, nothing written\n");
 }
 
 TEST(Cli, RunJsonPrintsOneResultObject) {
@@ -275,7 +413,7 @@ TEST(Cli, RunJsonPrintsOneResultObject) {
   const json r = run_json();
   ASSERT_TRUE(r.is_object()) << r.dump();
   ASSERT_TRUE(r.contains("status") && r["status"].is_string()) << r.dump();
-  EXPECT_TRUE(std::set<std::string>({"ok", "no_takeoff", "slip", "no_relock", "timeout", "solver_failure"}).count(r["status"]))
+  EXPECT_TRUE(std::set<std::string>({"ok", "no_takeoff", "slip", "timeout", "solver_failure"}).count(r["status"]))
       << r["status"];
   ASSERT_TRUE(r.contains("message") && r["message"].is_string());
   for (const char* key : {"omega_final", "omega_takeoff_body", "omega_takeoff_leg", "jump_height", "apex_height", "jump_distance",

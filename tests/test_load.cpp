@@ -564,5 +564,84 @@ TEST(Override, BadValuesAreReportedAgainstTheFile) {
   EXPECT_TRUE(throws_input_error([&] { load_model_file(path, {{"/epj/stiffnes", 1.0}}); }, path, "/epj/stiffnes", "no such value"));
 }
 
+// --- Friendlier pointers: names as well as indices, "did you mean". -----------------------
+
+TEST(Override, NamedElementsResolveLikeTheirIndex) {
+  const json doc = prototype_document();
+  const int knee = joint_named(doc, "knee");
+  const std::vector<std::pair<std::string, std::string>> pairs{
+      {"/bodies/body/mass", "/bodies/0/mass"},
+      {"/bodies/tibia/points/foot", "/bodies/3/points/foot"},
+      {"/joints/knee/angle", "/joints/" + std::to_string(knee) + "/angle"},
+      {"/stops/epj_opening/min", "/stops/1/min"},
+      {"/torsion_springs/" + doc["torsion_springs"][0]["name"].get<std::string>() + "/stiffness", "/torsion_springs/0/stiffness"},
+      {"/couplings/" + doc["couplings"][0]["name"].get<std::string>() + "/ratio", "/couplings/0/ratio"},
+      {"/epj/stiffness", "/epj/stiffness"},  // no array on the way: unchanged
+      {"/bodies/nobody/mass", "/bodies/nobody/mass"},  // no such name: left for the caller to refuse
+  };
+  for (const auto& [named, indexed] : pairs) {
+    EXPECT_EQ(resolve_names(doc, named), indexed) << named;
+    const json* v = doc.contains(json::json_pointer(indexed)) ? &doc.at(json::json_pointer(indexed)) : nullptr;
+    if (!v) continue;
+    json by_name = doc, by_index = doc;
+    apply_override(by_name, {named, *v}, kFile);
+    apply_override(by_index, {indexed, *v}, kFile);
+    EXPECT_EQ(by_name, by_index);
+  }
+  // The same model, the same numbers.
+  json a = doc, b = doc;
+  apply_override(a, parse_override("/bodies/body/mass=0.13", kFile), kFile);
+  apply_override(b, parse_override("/bodies/0/mass=0.13", kFile), kFile);
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(a["bodies"][0]["mass"], 0.13);
+  EXPECT_TRUE(throws_input_error([&] { json d = doc; apply_override(d, {"/bodies/nobody/mass", 1.0}, kFile); }, kFile, "/bodies/nobody/mass",
+                                 "no such value"));
+}
+
+TEST(Load, AMisspeltKeyIsReportedBeforeTheMissingKeyItExplains) {
+  json doc = without(prototype_document(), "/bodies/0/mass");
+  doc["bodies"][0]["mas"] = 0.1188;
+  EXPECT_TRUE(rejects(doc, "/bodies/0/mas", "unknown key; did you mean \"mass\"?"));
+  doc = without(prototype_document(), "/epj/stiffness");
+  doc["epj"]["stifness"] = 1500;
+  EXPECT_TRUE(rejects(doc, "/epj/stifness", "did you mean \"stiffness\"?"));
+}
+
+TEST(Load, AnUnknownKeyGetsTheNearestKnownKey) {
+  EXPECT_TRUE(rejects(with(prototype_document(), "/solver/max_setps", 1000), "/solver/max_setps", "unknown key; did you mean \"max_steps\"?"));
+  // Nothing near: no guess.
+  const json far = with(prototype_document(), "/colour", "red");
+  EXPECT_TRUE(rejects(far, "/colour", "unknown key"));
+  try {
+    (void)model_from(far);
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.detail()), "unknown key");
+  }
+}
+
+TEST(Load, NearMissIsAFewEditsOfALongEnoughKey) {
+  EXPECT_TRUE(near_miss("mas", "mass"));
+  EXPECT_TRUE(near_miss("stiffnes", "stiffness"));
+  EXPECT_TRUE(near_miss("rtoll", "rtol"));
+  EXPECT_TRUE(near_miss("masss", "mass"));
+  EXPECT_TRUE(near_miss("mssa", "mass"));  // a swap is one edit... and a change
+  EXPECT_FALSE(near_miss("mass", "mass"));
+  EXPECT_FALSE(near_miss("x", "y"));          // every key is 1 edit from another that short
+  EXPECT_FALSE(near_miss("colour", "ground"));
+  EXPECT_FALSE(near_miss("bodies", "bo"));
+}
+
+TEST(Load, LoadModelExplainedNamesTheOverrideThatFails) {
+  const json doc = prototype_document();
+  EXPECT_TRUE(throws_input_error([&] { (void)load_model_explained(doc, {{"/epj/stiffness", 2000.0}, {"/bodies/0/mass", -1.0}},
+                                                                  {"--set a", "--set b"}, kFile); },
+                                 kFile, "/bodies/0/mass", "must be positive, got -1.0 (caused by --set b)"));
+  // A failure of the model itself names no override.
+  EXPECT_TRUE(throws_input_error([&] { (void)load_model_explained(with(doc, "/bodies/0/mass", -1.0), {{"/epj/stiffness", 2000.0}}, {"--set a"}, kFile); },
+                                 kFile, "/bodies/0/mass", "must be positive, got -1.0"));
+  // A model that loads loads.
+  EXPECT_EQ(load_model_explained(doc, {{"/epj/stiffness", 2000.0}}, {"--set a"}, kFile).epj.stiffness, 2000.0);
+}
+
 }  // namespace
 }  // namespace jumpsim

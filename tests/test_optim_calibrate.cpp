@@ -176,7 +176,7 @@ TEST(Calibrate, FailedSimulationsInJacobiansAndStepsAreSurvivedAndCounted) {
   settings.simulate = [wall](const Model& m) {
     if (m.epj.stiffness > wall) {
       Result r;
-      r.status = Status::no_relock;
+      r.status = Status::slip;
       r.message = "stub: beyond the wall";
       return r;
     }
@@ -196,7 +196,7 @@ TEST(Calibrate, FailedSimulationsInJacobiansAndStepsAreSurvivedAndCounted) {
   EXPECT_LE(j["fitted"]["k"].get<double>(), wall);
   EXPECT_GE(j["fitted"]["k"].get<double>(), 1.0199 * k0());
   EXPECT_EQ(j["case_status"]["model"], "ok");
-  EXPECT_NE(slurp(dir.file("history.csv")).find(",no_relock,case model: stub: beyond the wall\n"), std::string::npos);
+  EXPECT_NE(slurp(dir.file("history.csv")).find(",slip,case model: stub: beyond the wall\n"), std::string::npos);
 }
 
 TEST(Calibrate, LeastSquaresIsTheSameForAnyThreadCountAndRun) {

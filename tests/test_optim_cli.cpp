@@ -74,10 +74,11 @@ TEST(OptimCli, ResultsDoNotDependOnThreads) {
 }
 
 TEST(OptimCli, FailedScanPointsAreReportedNotSkipped) {
-  // Stiff springs make the EPJ miss its relock (no_relock) in the current prototype.
+  // Stiff springs make the EPJ miss its relock in the current prototype (its module rests on the
+  // opening stop): ok jumps, which the study's "require" turns into failed points.
   TempDir dir;
   const std::string study = write_study(dir, {{"mode", "zero_crossing"}, {"param", "/epj/stiffness"}, {"bounds", {2500, 4000}},
-                                              {"output", "omega_final"}, {"scan", 4}});
+                                              {"output", "omega_final"}, {"scan", 4}, {"require", {{"relocked", true}}}});
   const auto r = run_cli({"optimize", study});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json j = json::parse(r.out);
@@ -86,11 +87,75 @@ TEST(OptimCli, FailedScanPointsAreReportedNotSkipped) {
     if (s.at("status") != "ok") {
       ++failed;
       EXPECT_TRUE(s.at("output").is_null());
-      EXPECT_TRUE(s.contains("message"));
+      EXPECT_EQ(s.at("status"), optim::kUnmetRequire);
+      EXPECT_EQ(s.at("message"), "relocked is false, required true");
     }
   EXPECT_GT(failed, 0);
   EXPECT_EQ(j.at("failed_scan_points").get<int>(), failed);
   EXPECT_NE(j.at("message").get<std::string>().find("scanned points failed"), std::string::npos);
+}
+
+// A heavier robot whose crossing lies where the EPJ does not relock but the module rests on its
+// opening stop: rigid in the air, so omega_final is defined and the root is found. Requiring a
+// relock leaves no root, and every point past the relock limit is a failed scan point.
+TEST(OptimCli, ZeroCrossingOfAHeavierBodyThatLandsOnItsStop) {
+  const std::string study = test::source_path("tests/models/zero_stiffness_heavy_body.json");
+  const auto r = run_cli({"optimize", study, "--threads", "2"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  ASSERT_EQ(j.at("roots").size(), 1u) << r.err;
+  const json& root = j["roots"][0];
+  EXPECT_EQ(root.at("kind"), "crossing");
+  const double k = root.at("value");
+  json doc = test::prototype_document();
+  doc["bodies"][0]["mass"] = 0.35;
+  auto at = [&](double stiffness) {
+    doc["epj"]["stiffness"] = stiffness;
+    return simulate(load_model(doc, "heavy.json"));
+  };
+  const Result there = at(k);
+  EXPECT_EQ(there.status, Status::ok);
+  EXPECT_EQ(there.epj_end, EpjEnd::on_stop);  // the case the old no_relock status hid
+  EXPECT_LT(std::abs(there.omega_final), 1e-6);
+  EXPECT_LT(at(k - 0.01).omega_final * at(k + 0.01).omega_final, 0);
+  EXPECT_EQ(j.at("failed_scan_points"), 0);
+  // The answer ends stderr: the root with its kind, in the JSON's units.
+  char shown[32];
+  std::snprintf(shown, sizeof shown, "%.6g", k);
+  EXPECT_NE(r.err.find("jumpsim optimize: root 0: stiffness = " + std::string(shown) + " (crossing), omega_final = "), std::string::npos) << r.err;
+
+  // With "require": {"relocked": true} the same points fail past the relock limit.
+  TempDir dir;
+  json s = json::parse(slurp(study));
+  s["model"] = test::source_path("configs/prototype.json");
+  s["optimize"]["require"] = {{"relocked", true}};
+  const auto required = run_cli({"optimize", dir.write("s.json", s.dump()), "--threads", "2"});
+  ASSERT_EQ(required.exit_code, 0) << required.err;
+  const json jr = json::parse(required.out);
+  EXPECT_TRUE(jr.at("roots").empty()) << required.out.substr(0, 400);
+  EXPECT_GT(jr.at("failed_scan_points").get<int>(), 0);
+  EXPECT_NE(required.err.find("jumpsim optimize: no root of omega_final in stiffness = 1000 .. 1800"), std::string::npos) << required.err;
+}
+
+TEST(OptimCli, RequireNamesAnOutcome) {
+  TempDir dir;
+  auto error_of = [&](const json& require) {
+    const std::string study = write_study(dir, {{"mode", "zero_crossing"}, {"param", "/epj/stiffness"}, {"bounds", {1000, 2000}},
+                                                {"output", "omega_final"}, {"require", require}});
+    return run_cli({"optimize", study});
+  };
+  auto r = error_of({{"jump_height", 1}});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("/optimize/require/jump_height: 'jump_height' is not an outcome"), std::string::npos) << r.err;
+  r = error_of({{"relocked", "yes"}});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("/optimize/require/relocked: expected true or false"), std::string::npos) << r.err;
+  r = error_of({{"epj_end", "closed"}});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("/optimize/require/epj_end: expected one of shut, relocked, on_stop, open, got \"closed\""), std::string::npos) << r.err;
+  r = error_of(json::array({"relocked"}));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("/optimize/require: expected an object"), std::string::npos) << r.err;
 }
 
 TEST(OptimCli, TraceWritesACurveOfRoots) {
@@ -102,6 +167,7 @@ TEST(OptimCli, TraceWritesACurveOfRoots) {
   const std::string study = write_study(dir,
                                         {{"mode", "zero_crossing"}, {"param", "/epj/stiffness"}, {"bounds", {300, 4000}},
                                          {"output", "omega_final"}, {"scan", 12}, {"xtol_abs", 1e-2},
+                                         {"require", {{"relocked", true}}},
                                          {"trace", {{"name", "x"}, {"param", "/epj/joint_x"}, {"values", {x0, x1, x_none}}}}},
                                         {{"csv", dir.file("trace.csv")}});
   const auto r = run_cli({"optimize", study});
@@ -114,7 +180,7 @@ TEST(OptimCli, TraceWritesACurveOfRoots) {
   EXPECT_EQ(row1.rfind(format_number(x0) + ",0,", 0), 0u) << row1;
   EXPECT_NE(row1.find(",crossing,"), std::string::npos);
   EXPECT_EQ(row2.rfind(format_number(x1) + ",0,", 0), 0u) << row2;
-  EXPECT_NE(row3.find(",none,"), std::string::npos) << row3;  // no crossing in 300..4000 8 mm back
+  EXPECT_NE(row3.find(",none,"), std::string::npos) << row3;  // no crossing that relocks in 300..4000 8 mm back
   // Along the curve omega_final stays zero: k* moves against x when omega_final rises with both
   // (or falls with both), with x when they act in opposite senses.
   const double k1 = std::stod(row1.substr(row1.find(",0,") + 3)), k2 = std::stod(row2.substr(row2.find(",0,") + 3));

@@ -39,7 +39,7 @@ ResidualEvaluation ok(std::vector<double> r) {
 ResidualEvaluation failed(const std::string& why) {
   ResidualEvaluation e;
   e.ok = false;
-  e.status = "no_relock";
+  e.status = "slip";
   e.message = why;
   return e;
 }
@@ -118,7 +118,7 @@ TEST(LeastSquares, FailedTrialStepsAndJacobianPointsAreSurvived) {
   EXPECT_GT(st.objective, 0.005 - 1e-9);
   // Failed points are in the history with their status.
   long failed_records = 0;
-  for (const Record& rec : r.history) failed_records += rec.evaluation.status == "no_relock";
+  for (const Record& rec : r.history) failed_records += rec.evaluation.status == "slip";
   EXPECT_EQ(failed_records, st.failures);
 }
 

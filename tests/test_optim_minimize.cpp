@@ -274,7 +274,7 @@ TEST(OptimMinimize, FailedPointsArePenalisedAndAvoided) {
     Evaluation e;
     if (x[0] > 0.7) {
       e.ok = false;
-      e.status = "no_relock";
+      e.status = "slip";
       e.message = "landed before the EPJ relocked";
       return e;
     }
@@ -290,7 +290,7 @@ TEST(OptimMinimize, FailedPointsArePenalisedAndAvoided) {
   for (const Record& rec : r.history)
     if (!rec.evaluation.ok) {
       ++failed;
-      EXPECT_EQ(rec.evaluation.status, "no_relock");
+      EXPECT_EQ(rec.evaluation.status, "slip");
     }
   EXPECT_EQ(failed, r.starts[0].failures);
 }

@@ -20,7 +20,7 @@ PointFn point_of(F f) {
     Sample s;
     s.x = x;
     s.f = f(x);
-    if (!s.ok()) s.status = "no_relock", s.message = "failed";
+    if (!s.ok()) s.status = "slip", s.message = "failed";
     return s;
   };
 }
@@ -144,7 +144,7 @@ TEST(OptimRoots, FailedScanPointsAreReportedAndBracketedAcross) {
   for (const Sample& s : r.scan)
     if (!s.ok()) {
       ++failed;
-      EXPECT_EQ(s.status, "no_relock");
+      EXPECT_EQ(s.status, "slip");
     }
   EXPECT_EQ(failed, 2);
   EXPECT_NE(r.message.find("2 of 13 scanned points failed"), std::string::npos);

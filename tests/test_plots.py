@@ -48,7 +48,7 @@ def sweep_1d(folder, manifest=True):
             h, d, p = 0.49 - 0.001 * epj, 1.46 + 0.02 * epj * k / 10, 0.3 * w
             status, msg = "ok", ""
             if epj and k == 9:
-                status, msg, w, h, d, p = "no_relock", '"the EPJ did not shut, phi = 1.2"', math.nan, math.nan, math.nan, math.nan
+                status, msg, w, h, d, p = "slip", '"the foot slipped, mu = 0.8"', math.nan, math.nan, math.nan, math.nan
             if epj and k == 10:
                 status, msg = "timeout", "no landing before t_max = 2 s"
                 p = math.nan
@@ -266,8 +266,8 @@ class StatusMarkers(unittest.TestCase):
         ax.set_ylim(0.0, 1.0)
         xs, ys = [1.0, 2.0, 3.0, 4.0], [0.5, 5.0, -5.0, math.nan]
         counts = {}
-        plot_sweep.draw_status_markers(ax, xs, ys, ["no_relock"] * 4, "r", counts)
-        self.assertEqual(counts, {"no_relock": 4})
+        plot_sweep.draw_status_markers(ax, xs, ys, ["slip"] * 4, "r", counts)
+        self.assertEqual(counts, {"slip": 4})
         self.assertEqual(ax.get_ylim(), (0.0, 1.0))
         placed = {}
         for line in ax.lines:

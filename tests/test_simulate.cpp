@@ -536,7 +536,7 @@ struct Variant {
   std::function<bool(json&)> apply;  // false: the override does not apply to this model
 };
 
-const json& no_relock_prototype();
+const json& open_landing_prototype();
 
 // A stop on the EPJ's joint ("epj") at `opening` rad beyond phi0, on its opening side, in place
 // of any the model has.
@@ -573,12 +573,12 @@ const std::vector<Variant>& variants() {
          d["ground"]["mu"] = 20.0;
          return true;
        }},
-      // The spring of the no_relock variant, with a stop 0.5 rad into the opening that the
+      // The spring of the open_landing variant, with a stop 0.5 rad into the opening that the
       // module reaches in the air and rests on: the flight from there is rigid.
       {"opening_stop",
        [](json& d) {
          if (!d.contains("epj")) return false;
-         d = with_opening_stop(no_relock_prototype(), 0.5);
+         d = with_opening_stop(open_landing_prototype(), 0.5);
          return true;
        }},
       {"epj_disabled_high_friction",
@@ -1004,14 +1004,14 @@ INSTANTIATE_TEST_SUITE_P(Variants, Prototype,
                          [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
 
 
-// A spring stiff enough that the EPJ stays open until landing (no_relock): the whole flight is
+// A spring stiff enough that the EPJ stays open until landing (epj_end open): the whole flight is
 // integrated (~0.6 s, thousands of steps), long enough for Adams to drift off the constraints
 // without the drift control of integrate_phase (1.2e-7 m before it).
 // The prototype, without its opening stop, at a stiffness at which its EPJ stays open to the landing: the middle of the
-// run of no_relock stiffnesses in 1.2x..3x the prototype's, in steps of 0.02x (where that run
+// run of stiffnesses that land open in 1.2x..3x the prototype's, in steps of 0.02x (where that run
 // lies, and whether higher stiffnesses slip instead, depends on the calibration; its ends are
 // the edge of relocking, where the status turns on the last digits).
-const json& no_relock_prototype() {
+const json& open_landing_prototype() {
   static const json doc = [] {
     const json base = test::without_opening_stops(test::prototype_document());
     const double k0 = base["epj"]["stiffness"].get<double>();
@@ -1022,7 +1022,8 @@ const json& no_relock_prototype() {
     };
     std::vector<int> run;
     for (int i = 60; i <= 150; ++i) {
-      const bool open = simulate(model_from(with_factor(0.02 * i))).status == Status::no_relock;
+      const Result r = simulate(model_from(with_factor(0.02 * i)));
+      const bool open = r.status == Status::ok && r.epj_end == EpjEnd::open;
       if (open) run.push_back(i);
       else if (!run.empty()) break;
     }
@@ -1031,11 +1032,12 @@ const json& no_relock_prototype() {
   return doc;
 }
 
-TEST(Simulate, NoRelockFlightStaysOnTheConstraints) {
-  const Result r = simulate(model_from(no_relock_prototype()));
-  ASSERT_EQ(r.status, Status::no_relock) << r.message;
+TEST(Simulate, OpenFlightStaysOnTheConstraints) {
+  const Result r = simulate(model_from(open_landing_prototype()));
+  ASSERT_EQ(r.status, Status::ok) << r.message;
+  ASSERT_EQ(r.epj_end, EpjEnd::open);
   ASSERT_GT(r.t_land - r.t_takeoff, 0.3);
-  RecordProperty("stiffness", format_number(no_relock_prototype()["epj"]["stiffness"].get<double>()));
+  RecordProperty("stiffness", format_number(open_landing_prototype()["epj"]["stiffness"].get<double>()));
   RecordProperty("max_constraint_residual", format_number(r.max_constraint_residual));
   RecordProperty("steps", static_cast<int>(r.steps));
   EXPECT_LT(r.max_constraint_residual, 1e-9);
@@ -1044,7 +1046,7 @@ TEST(Simulate, NoRelockFlightStaysOnTheConstraints) {
 
 // A stop on the EPJ's opening side (core/load: a joint stop on "epj") bounds the module's swing.
 // Resting on it, the robot is rigid and its flight closed-form, but the switch never relocked:
-// no_relock, with the rigid robot's omega_final. One it bounces off only turns the module back.
+// ok, epj_end on_stop, with the rigid robot's omega_final. One it bounces off only turns the module back.
 // Either way the opening never passes it.
 double max_opening(const Model& m, const Trajectory& tr) {
   double max = -1e300;
@@ -1053,13 +1055,14 @@ double max_opening(const Model& m, const Trajectory& tr) {
 }
 
 TEST(Simulate, TheModuleRestsOnAnEpjOpeningStopAndTheFlightIsRigid) {
-  const Result open = simulate(model_from(no_relock_prototype()));
-  ASSERT_EQ(open.status, Status::no_relock);
-  const Model m = model_from(with_opening_stop(no_relock_prototype(), 0.5));
+  const Result open = simulate(model_from(open_landing_prototype()));
+  ASSERT_EQ(open.epj_end, EpjEnd::open);
+  const Model m = model_from(with_opening_stop(open_landing_prototype(), 0.5));
   const RunOutput out = run_with_trajectory(m);
   const Result& r = out.result;
-  EXPECT_EQ(r.status, Status::no_relock) << r.message;
-  EXPECT_NE(r.message.find("opening stop"), std::string::npos) << r.message;
+  EXPECT_EQ(r.status, Status::ok) << r.message;
+  EXPECT_EQ(r.epj_end, EpjEnd::on_stop);
+  EXPECT_EQ(relocked(r), 0.0);
   EXPECT_NE(find_event(r, "stop:epj_opening"), nullptr);
   EXPECT_EQ(find_event(r, "stop_release:epj_opening"), nullptr);
   EXPECT_EQ(find_event(r, "epj_relock"), nullptr);
@@ -1076,9 +1079,11 @@ TEST(Simulate, TheModuleRestsOnAnEpjOpeningStopAndTheFlightIsRigid) {
 TEST(Simulate, ThePrototypesOpeningStopHoldsAModuleThatDoesNotComeBack) {
   json doc = test::prototype_document();
   ASSERT_NE(doc.dump(), test::without_opening_stops(doc).dump()) << "configs/prototype.json has no stop on the EPJ's opening";
-  doc["epj"]["stiffness"] = no_relock_prototype()["epj"]["stiffness"];
+  doc["epj"]["stiffness"] = open_landing_prototype()["epj"]["stiffness"];
   const Result r = simulate(model_from(doc));
-  EXPECT_EQ(r.status, Status::no_relock) << r.message;
+  EXPECT_EQ(r.status, Status::ok) << r.message;
+  EXPECT_EQ(r.epj_end, EpjEnd::on_stop);
+  EXPECT_EQ(r.omega_landing_body, r.omega_final);  // rigid: every body turns at omega_final
   EXPECT_NE(find_event(r, "rigid"), nullptr);
   EXPECT_TRUE(std::isfinite(r.omega_final));
 }
@@ -1087,7 +1092,7 @@ TEST(Simulate, TheModuleBouncesOffAnEpjOpeningStopItIsPulledBackFrom) {
   // Far enough into the opening for the spring to pull the module back off it (found by scanning,
   // so that the test follows the calibration; it fails if no opening in the scan bounces).
   for (double opening = 0.5; opening < 3.0; opening += 0.25) {
-    const Model m = model_from(with_opening_stop(no_relock_prototype(), opening));
+    const Model m = model_from(with_opening_stop(open_landing_prototype(), opening));
     const RunOutput out = run_with_trajectory(m);
     if (find_event(out.result, "stop_release:epj_opening") == nullptr) continue;
     EXPECT_NE(find_event(out.result, "stop:epj_opening"), nullptr);
@@ -1108,7 +1113,7 @@ TEST(Simulate, TheModuleBouncesOffAnEpjOpeningStopItIsPulledBackFrom) {
 // Checked on the jump that relocks and on one whose whole flight is integrated (with its drift
 // checks and restarts).
 TEST(Simulate, WritingTheTrajectoryChangesNothing) {
-  for (const json& doc : {test::prototype_document(), no_relock_prototype()}) {
+  for (const json& doc : {test::prototype_document(), open_landing_prototype()}) {
     const Model m = model_from(doc);
     const Result plain = simulate(m);
     const RunOutput traced = run_with_trajectory(m);
@@ -1194,6 +1199,101 @@ TEST(Simulate, TheEpjOpeningOutputsAgreeWithItsTrajectory) {
   EXPECT_TRUE(std::isnan(shut.epj_max_opening));
   EXPECT_TRUE(std::isnan(shut.t_epj_max_opening));
   EXPECT_TRUE(std::isnan(shut.epj_rate_takeoff));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Status and outcomes: a jump that takes off and lands is ok whatever the EPJ did; how the EPJ
+// ended (epj_end, relocked) and whether the robot is rigid in the air (omega_final) are outputs.
+
+TEST(Simulate, ThePrototypeRelocksAndLandsOk) {
+  const Result r = simulate(model_from(test::prototype_document()));
+  ASSERT_EQ(r.status, Status::ok) << r.message;
+  EXPECT_EQ(r.epj_end, EpjEnd::relocked);
+  EXPECT_EQ(relocked(r), 1.0);
+  EXPECT_TRUE(std::isfinite(r.omega_final));
+  EXPECT_EQ(r.omega_landing_body, r.omega_final);  // rigid in the air: one rate
+  EXPECT_NEAR(r.angular_momentum_landing, r.angular_momentum_takeoff, 1e-9);
+  EXPECT_EQ(no_flip(r), std::abs(r.landing_pitch) < M_PI / 2 ? 1.0 : 0.0);
+  const json j = result_to_json(model_from(test::prototype_document()), r);
+  EXPECT_EQ(j.at("epj_end"), "relocked");
+  EXPECT_EQ(j.at("relocked"), true);
+  EXPECT_EQ(j.at("no_flip"), no_flip(r) == 1.0);
+}
+
+TEST(Simulate, AJumpThatLandsWithTheEpjOpenIsOkWithoutOmegaFinal) {
+  const Result r = simulate(model_from(open_landing_prototype()));
+  ASSERT_EQ(r.status, Status::ok) << r.message;
+  EXPECT_EQ(r.epj_end, EpjEnd::open);
+  EXPECT_EQ(relocked(r), 0.0);
+  EXPECT_TRUE(std::isnan(r.omega_final));  // a joint is free: no one rate
+  EXPECT_TRUE(std::isfinite(r.t_land));
+  EXPECT_TRUE(std::isfinite(r.omega_landing_body));
+  // Only internal forces act in the air: the angular momentum at landing is the take-off's.
+  EXPECT_NEAR(r.angular_momentum_landing, r.angular_momentum_takeoff, 1e-6 * std::abs(r.angular_momentum_takeoff) + 1e-9);
+  EXPECT_TRUE(std::isfinite(no_flip(r)));
+  const json j = result_to_json(model_from(open_landing_prototype()), r);
+  EXPECT_EQ(j.at("epj_end"), "open");
+  EXPECT_TRUE(j.at("omega_final").is_null());
+  EXPECT_TRUE(j.at("omega_landing_body").is_number());
+  EXPECT_NE(verdict(r).find("EPJ still open at landing"), std::string::npos) << verdict(r);
+}
+
+TEST(Simulate, AModelWithoutItsEpjSwitchOpeningEndsShut) {
+  const Result r = simulate(model_from(test::with(test::prototype_document(), "/epj/enabled", false)));
+  ASSERT_EQ(r.status, Status::ok) << r.message;
+  EXPECT_EQ(r.epj_end, EpjEnd::shut);
+  EXPECT_EQ(relocked(r), 0.0);
+  EXPECT_TRUE(std::isfinite(r.omega_final));
+}
+
+TEST(Simulate, TheVerdictSaysWhetherTheRobotFlips) {
+  Result r;
+  r.status = Status::ok;
+  r.epj_end = EpjEnd::relocked;
+  r.omega_final = -0.4;
+  r.landing_pitch = -12 * M_PI / 180;
+  EXPECT_EQ(verdict(r), "lands upright, pitch -12 deg; EPJ relocked in flight");
+  r.landing_pitch = -1.3 * 2 * M_PI;
+  EXPECT_EQ(verdict(r), "flips forward, 1.3 turns; EPJ relocked in flight");
+  r.landing_pitch = 0.6 * 2 * M_PI;
+  r.epj_end = EpjEnd::none;
+  EXPECT_EQ(verdict(r), "flips backward, 0.6 turns");
+  r.status = Status::slip;
+  r.message = "the foot slipped";
+  EXPECT_EQ(verdict(r), "fails: slip (the foot slipped)");
+}
+
+// The land: event names the point that touches the ground: on the landing's row it is at y = 0,
+// the lowest of every contact candidate and the foot. At 2500 N/m the prototype lands on
+// body.outline[0], contact 0 (a "td.contact > 0" would name the foot instead); the stiffer
+// spring lands on its stop, the default relocks.
+TEST(Simulate, TheLandEventNamesThePointOnTheGroundAtTheEnd) {
+  for (const double k : {2500.0, 1000.0, 3000.0}) {
+    SCOPED_TRACE("stiffness " + format_number(k));
+    const Model m = model_from(test::with(test::prototype_document(), "/epj/stiffness", k));
+    const RunOutput out = run_with_trajectory(m);
+    ASSERT_EQ(out.result.status, Status::ok) << out.result.message;
+    const EventRecord& last = out.result.events.back();
+    ASSERT_EQ(last.name.rfind("land:", 0), 0u) << last.name;
+    const std::string named = last.name.substr(5);
+    const std::size_t row = out.trajectory.size() - 1;
+    ASSERT_EQ(out.trajectory.t(row), out.result.t_land);
+    Eigen::VectorXd q, v;
+    state_of(m, out.trajectory, row, q, v);
+    std::vector<BodyPoint> candidates = m.contacts;
+    candidates.push_back(m.foot.point);
+    double lowest = HUGE_VAL, named_y = HUGE_VAL;
+    std::string lowest_name;
+    for (const BodyPoint& p : candidates) {
+      const double y = world_point(q, p.body, p.local).y();
+      if (p.name == named) named_y = y;
+      if (y < lowest) lowest = y, lowest_name = p.name;
+    }
+    ASSERT_TRUE(std::isfinite(named_y)) << "no contact point is named " << named;
+    EXPECT_NEAR(named_y, 0.0, 1e-9) << named << " is not on the ground; " << lowest_name << " is lowest at " << lowest;
+    EXPECT_EQ(named, lowest_name);
+    if (k == 2500.0) EXPECT_EQ(named, "body.outline[0]");  // the case the issue found
+  }
 }
 
 // ---------------------------------------------------------------------------------------------

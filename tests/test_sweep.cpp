@@ -6,7 +6,9 @@
 // its pin (status no_takeoff at t_max; t_max sets the cost) and a block jammed on the ground
 // (ends at once). A negative mass on an axis makes some points invalid_model rows.
 #include "support.hpp"
+#include "core/simulate.hpp"
 #include "jumpsim_commit.hpp"
+#include "sweep/outputs.hpp"
 
 #include <gtest/gtest.h>
 
@@ -17,6 +19,8 @@
 
 #include <chrono>
 #include <csignal>
+#include <cstring>
+#include <set>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -557,6 +561,133 @@ TEST(SweepResume, OfAnEditedCsvIsRefused) {
   std::string err;
   const int code = run({"sweep", s.study, "--threads", "2", "--resume"}, &err);
   EXPECT_TRUE(one_line_error(code, err, s.csv() + ": /: ", "has index 7, expected 3"));
+}
+
+// --- No silent loss: an unfinished run is not wiped without --resume or --overwrite. --------
+
+// The manifest of a run that was stopped part way (what SIGINT leaves).
+void mark_interrupted(const std::string& csv) {
+  json m = manifest_of(csv);
+  m["completed"] = false;
+  m["interrupted"] = true;
+  m["rows"] = 4;
+  std::ofstream(csv + ".json") << m.dump();
+}
+
+TEST(SweepOverwrite, AnInterruptedCsvIsRefusedWithoutResumeOrOverwrite) {
+  const SmallStudy s;
+  ASSERT_EQ(run({"sweep", s.study, "--threads", "2", "--quiet"}), 0);
+  mark_interrupted(s.csv());
+  const std::string csv = slurp(s.csv()), manifest = slurp(s.csv() + ".json");
+  std::string err;
+  const int code = run({"sweep", s.study, "--threads", "2"}, &err);
+  EXPECT_TRUE(one_line_error(code, err, s.csv() + ": /: ", "interrupted run (4 of 10 rows)"));
+  EXPECT_NE(err.find("--resume"), std::string::npos) << err;
+  EXPECT_NE(err.find("--overwrite"), std::string::npos) << err;
+  EXPECT_EQ(slurp(s.csv()), csv);  // nothing touched
+  EXPECT_EQ(slurp(s.csv() + ".json"), manifest);
+}
+
+TEST(SweepOverwrite, AnIncompleteCsvOfAnotherStudyIsRefusedToo) {
+  const SmallStudy s;
+  ASSERT_EQ(run({"sweep", s.study, "--threads", "2", "--quiet"}), 0);
+  json m = manifest_of(s.csv());
+  m["completed"] = false;
+  std::ofstream(s.csv() + ".json") << m.dump();
+  const std::string csv = slurp(s.csv());
+  std::string err;
+  EXPECT_TRUE(one_line_error(run({"sweep", s.other, "--threads", "2", "--out", s.csv()}, &err), err, s.csv() + ": /: ", "incomplete run"));
+  EXPECT_EQ(slurp(s.csv()), csv);
+}
+
+TEST(SweepOverwrite, OverwriteStartsOver) {
+  const SmallStudy s;
+  ASSERT_EQ(run({"sweep", s.study, "--threads", "2", "--quiet"}), 0);
+  const std::string reference = slurp(s.csv());
+  mark_interrupted(s.csv());
+  std::ofstream(s.csv(), std::ios::app) << "garbage that a fresh run drops\n";
+  std::string err;
+  ASSERT_EQ(run({"sweep", s.study, "--threads", "2", "--overwrite"}, &err), 0) << err;
+  EXPECT_EQ(slurp(s.csv()), reference);
+  EXPECT_TRUE(manifest_of(s.csv())["completed"].get<bool>());
+}
+
+TEST(SweepOverwrite, ResumeStillContinuesAnInterruptedCsv) {
+  const SmallStudy s;
+  ASSERT_EQ(run({"sweep", s.study, "--threads", "2", "--quiet"}), 0);
+  const std::string reference = slurp(s.csv());
+  mark_interrupted(s.csv());
+  ASSERT_EQ(run({"sweep", s.study, "--threads", "2", "--quiet", "--resume"}), 0);
+  EXPECT_EQ(slurp(s.csv()), reference);
+}
+
+TEST(SweepOverwrite, ACompleteCsvIsStillOverwritten) {
+  const SmallStudy s;
+  ASSERT_EQ(run({"sweep", s.study, "--threads", "2", "--quiet"}), 0);
+  const std::string reference = slurp(s.csv());
+  std::string err;
+  ASSERT_EQ(run({"sweep", s.study, "--threads", "2"}, &err), 0) << err;
+  EXPECT_EQ(slurp(s.csv()), reference);
+}
+
+TEST(SweepOverwrite, ResumeAndOverwriteTogetherAreRefused) {
+  const SmallStudy s;
+  std::string err;
+  EXPECT_TRUE(one_line_error(run({"sweep", s.study, "--resume", "--overwrite"}, &err), err, "jumpsim sweep: ", "--overwrite"));
+  EXPECT_FALSE(fs::exists(s.csv()));
+}
+
+// --- A row's outputs are simulate()'s, bit for bit. -----------------------------------------
+
+std::uint64_t bits(double x) {
+  std::uint64_t b;
+  std::memcpy(&b, &x, sizeof b);
+  return b;
+}
+
+// Every sweep test compares CSVs written by the same code; this one compares the CSV with the
+// simulator: each cell read back is the double simulate() returned for that point (or the
+// same boolean or category), so a CSV that rounds its numbers fails here. The stiffnesses give
+// the three outcomes of the prototype: relocked, resting on the opening stop, and shut.
+TEST(Sweep, ARowsOutputsReadBackBitIdenticalToSimulate) {
+  const TempDir dir;
+  json outputs = json::array();
+  for (const sweep::OutputField& f : sweep::output_fields()) outputs.push_back(f.name);
+  const std::vector<double> stiffness{900.5, 1566.25, 3000};
+  const json study = {{"model", test::source_path("configs/prototype.json")},
+                      {"sweep",
+                       {{"mode", "grid"},
+                        {"axes", json::array({{{"name", "k"}, {"param", "/epj/stiffness"}, {"values", stiffness}},
+                                              {{"name", "epj"}, {"param", "/epj/enabled"}, {"values", {true, false}}}})},
+                        {"outputs", outputs}}},
+                      {"output", {{"csv", dir.file("all.csv")}}}};
+  std::string err;
+  ASSERT_EQ(run({"sweep", dir.write("all.json", study.dump()), "--threads", "2"}, &err), 0) << err;
+  const auto rows = rows_of(slurp(dir.file("all.csv")));
+  ASSERT_EQ(rows.size(), 6u);
+  std::set<std::string> ends;
+  for (const auto& row : rows) {
+    const std::size_t index = std::stoul(row[0]);
+    json doc = test::prototype_document();
+    doc["epj"]["stiffness"] = stiffness[index / 2];
+    doc["epj"]["enabled"] = index % 2 == 0;
+    const Result r = simulate(test::model_from(doc));
+    ASSERT_EQ(row.size(), 3 + sweep::output_fields().size() + 2);
+    for (std::size_t i = 0; i < sweep::output_fields().size(); ++i) {
+      const sweep::OutputField& f = sweep::output_fields()[i];
+      const std::string& cell = row[3 + i];
+      const double expected = f.get(r), read = sweep::output_value(f, cell);
+      if (std::isnan(expected)) EXPECT_EQ(cell, "nan") << f.name << " at row " << index;
+      else EXPECT_EQ(bits(read), bits(expected)) << f.name << " at row " << index << ": " << cell << " vs " << format_number(expected);
+      if (f.name == std::string(sweep::kEpjEnd)) ends.insert(cell);
+    }
+    EXPECT_EQ(row[3 + sweep::output_fields().size()], status_name(r.status));
+  }
+  EXPECT_EQ(ends, (std::set<std::string>{"relocked", "on_stop", "shut"}));
+  // The outcome counts: on stderr and in the manifest.
+  EXPECT_NE(err.find("epj_end: on_stop 1, relocked 2, shut 3\n"), std::string::npos) << err;
+  EXPECT_EQ(manifest_of(dir.file("all.csv"))["epj_end"], json({{"relocked", 2}, {"on_stop", 1}, {"shut", 3}}));
+  EXPECT_EQ(manifest_of(dir.file("all.csv"))["statuses"], json({{"ok", 6}}));
 }
 
 TEST(SweepMerge, RefusesShardsThatDoNotMakeOneStudy) {

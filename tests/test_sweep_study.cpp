@@ -367,5 +367,36 @@ TEST(SweepStudy, ShippedStudiesLoad) {
   EXPECT_EQ(load_study(test::source_path("configs/sweep_stiffness.json")).points.size(), 102u);
 }
 
+// Friendlier studies: a misspelt key says what it meant, before the missing key it explains;
+// a parameter may name its element instead of its index, and means the same value.
+TEST(SweepStudy, AMisspeltKeySaysWhatItMeant) {
+  const TempDir dir;
+  json s = grid_study(dir);
+  s["sweep"]["axes"][0].erase("param");
+  s["sweep"]["axes"][0]["parm"] = "/epj/stiffness";
+  const std::string path = dir.write("study.json", s.dump(2));
+  EXPECT_TRUE(user_error(run_cli({"sweep", path}), path, "/sweep/axes/0/parm", "unknown key; did you mean \"param\"?"));
+  s = random_study(dir);
+  s["sweep"].erase("seed");
+  s["sweep"]["sead"] = 3;
+  EXPECT_TRUE(user_error(run_cli({"sweep", dir.write("study.json", s.dump(2))}), path, "/sweep/sead", "unknown key; did you mean \"seed\"?"));
+}
+
+TEST(SweepStudy, ANamePointerIsTheIndexPointer) {
+  const TempDir dir;
+  json by_name = grid_study(dir), by_index = grid_study(dir);
+  by_name["sweep"]["axes"][0]["param"] = "/bodies/body/mass";
+  by_index["sweep"]["axes"][0]["param"] = "/bodies/0/mass";
+  by_name["sweep"]["axes"][0]["values"] = by_index["sweep"]["axes"][0]["values"] = {0.11, 0.13};
+  by_name["set"] = {{"/joints/knee/angle", 2.31}};
+  by_index["set"] = {{"/joints/1/angle", 2.31}};
+  by_index["output"]["csv"] = dir.file("index.csv");
+  ASSERT_EQ(run_cli({"sweep", dir.write("name.json", by_name.dump()), "--quiet"}).exit_code, 0);
+  ASSERT_EQ(run_cli({"sweep", dir.write("index.json", by_index.dump()), "--quiet"}).exit_code, 0);
+  EXPECT_EQ(test::slurp(dir.file("out.csv")), test::slurp(dir.file("index.csv")));
+  const json a = json::parse(test::slurp(dir.file("out.csv.json"))), b = json::parse(test::slurp(dir.file("index.csv.json")));
+  EXPECT_EQ(a["hash"], b["hash"]);  // the same study
+}
+
 }  // namespace
 }  // namespace jumpsim::sweep
