@@ -97,10 +97,12 @@ json read_json_file(const std::string& path) {
   }
 }
 
-bool near_miss(std::string_view a, std::string_view b) {
-  if (a == b) return false;
+namespace {
+
+// Edits (insert, delete, change, swap two neighbours) from a to b; 3 when it is more than 2.
+std::size_t key_distance(std::string_view a, std::string_view b) {
   const std::size_t n = a.size(), m = b.size();
-  if ((n > m ? n - m : m - n) > 2) return false;
+  if ((n > m ? n - m : m - n) > 2) return 3;
   std::vector<std::vector<std::size_t>> d(n + 1, std::vector<std::size_t>(m + 1));
   for (std::size_t i = 0; i <= n; ++i) d[i][0] = i;
   for (std::size_t j = 0; j <= m; ++j) d[0][j] = j;
@@ -109,7 +111,22 @@ bool near_miss(std::string_view a, std::string_view b) {
       d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] != b[j - 1])});
       if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
     }
-  return d[n][m] <= 2 && d[n][m] < std::min(n, m);
+  return std::min<std::size_t>(d[n][m], 3);
+}
+
+}  // namespace
+
+bool near_miss(std::string_view a, std::string_view b) {
+  const std::size_t d = key_distance(a, b);
+  return a != b && d <= 2 && d < std::min(a.size(), b.size());
+}
+
+std::string nearest_key(std::string_view typed, const std::vector<std::string>& known) {
+  std::string best;
+  std::size_t best_distance = 3;
+  for (const std::string& k : known)
+    if (near_miss(typed, k) && key_distance(typed, k) < best_distance) best = k, best_distance = key_distance(typed, k);
+  return best;
 }
 
 Override parse_override(const std::string& assignment, const std::string& file) {
@@ -285,8 +302,8 @@ class ObjectReader {
   void finish() const {
     for (const Member& m : members_) {
       if (m.used) continue;
-      for (const std::string& known : absent_)
-        if (near_miss(m.key, known)) fail(m.key, "unknown key; did you mean \"" + known + "\"?");
+      if (const std::string known = nearest_key(m.key, absent_); !known.empty())
+        fail(m.key, "unknown key; did you mean \"" + known + "\"?");
       fail(m.key, "unknown key");
     }
   }

@@ -31,6 +31,8 @@ nlohmann::json read_json_file(const std::string& path);
 // Whether `typed` is probably a misspelling of `known` (for "did you mean"): at most 2 edits
 // (insert, delete, change, or swap two neighbours), and fewer than the shorter one's length.
 bool near_miss(std::string_view typed, std::string_view known);
+// The nearest of `known` that `typed` is a near miss of; "" if none.
+std::string nearest_key(std::string_view typed, const std::vector<std::string>& known);
 
 // One "--set /pointer=VALUE": the pointer must name an existing value, VALUE is JSON.
 struct Override {

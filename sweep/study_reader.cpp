@@ -99,8 +99,10 @@ std::uint64_t StudyReader::whole(const std::string& key, std::uint64_t fallback,
 void StudyReader::finish() const {
   for (const auto& [key, value] : j_.items()) {
     if (used_.count(key)) continue;
+    std::vector<std::string> absent;
     for (const std::string& known : used_)
-      if (!j_.contains(known) && near_miss(key, known)) fail(key, "unknown key; did you mean \"" + known + "\"?");
+      if (!j_.contains(known)) absent.push_back(known);
+    if (const std::string known = nearest_key(key, absent); !known.empty()) fail(key, "unknown key; did you mean \"" + known + "\"?");
     fail(key, "unknown key");
   }
 }

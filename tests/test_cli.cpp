@@ -348,7 +348,7 @@ TEST(Cli, ValidateOfAStudyNamesTheAxisValueThatDoesNotLoad) {
   const std::string path = dir.write("s.json", study.dump());
   const CliResult r = run_cli({"validate", path});
   EXPECT_TRUE(user_error(r, path, "/sweep/axes/1", "at m = -0.1: ")) << describe(r);
-  EXPECT_NE(r.err.find("must be positive (caused by axis 'm' = -0.1)"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("must be positive, got -0.1 (caused by axis 'm' = -0.1)"), std::string::npos) << r.err;
 }
 
 TEST(Cli, ValidateAcceptsAnOptimizeStudy) {

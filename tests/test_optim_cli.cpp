@@ -306,21 +306,21 @@ TEST(OptimCli, BadStudiesExitTwoWithOneLine) {
 TEST(OptimEvaluate, BatchInOrderWithStatusesAndSameForAnyThreads) {
   const json doc = test::prototype_document();
   const sweep::PointEvaluator ev(doc, "prototype.json");
-  // Two stiffnesses around the prototype's (both relock), a negative one, a far too stiff one.
+  // Two stiffnesses around the prototype's (both relock), a negative one, and a ground too
+  // slippery for the stance.
   const double k0 = doc["epj"]["stiffness"], k_lo = 0.9 * k0, k_hi = 1.1 * k0;
   const std::vector<sweep::PointValues> points{
-      {{"/epj/stiffness", k_lo}}, {{"/epj/stiffness", -5.0}}, {{"/epj/stiffness", k_hi}}, {{"/epj/stiffness", 10 * k0}}};
+      {{"/epj/stiffness", k_lo}}, {{"/epj/stiffness", -5.0}}, {{"/epj/stiffness", k_hi}}, {{"/ground/mu", 0.05}}};
   const auto one = ev.evaluate(points, 1), two = ev.evaluate(points, 2);
   ASSERT_EQ(one.size(), 4u);
   EXPECT_EQ(one[0].status, "ok");
   EXPECT_EQ(one[1].status, sweep::kInvalidModel);
   EXPECT_FALSE(one[1].simulated);
   EXPECT_NE(one[1].message.find("/epj/stiffness"), std::string::npos);
-  // A physical failure (which one depends on the calibration: no_relock or slip), passed on
-  // as the simulation's own status.
-  EXPECT_NE(one[3].status, "ok");
+  // A physical failure, passed on as the simulation's own status.
+  EXPECT_EQ(one[3].status, "slip");
   EXPECT_TRUE(one[3].simulated);
-  EXPECT_EQ(one[3].status, status_name(result_at({{"/epj/stiffness", 10 * k0}}).status));
+  EXPECT_EQ(one[3].status, status_name(result_at({{"/ground/mu", 0.05}}).status));
   EXPECT_EQ(one[2].status, "ok");
   EXPECT_NE(one[0].result.omega_final, one[2].result.omega_final);  // the stiffness matters
   for (std::size_t i = 0; i < 4; ++i) {

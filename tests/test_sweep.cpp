@@ -581,7 +581,7 @@ TEST(SweepOverwrite, AnInterruptedCsvIsRefusedWithoutResumeOrOverwrite) {
   const std::string csv = slurp(s.csv()), manifest = slurp(s.csv() + ".json");
   std::string err;
   const int code = run({"sweep", s.study, "--threads", "2"}, &err);
-  EXPECT_TRUE(one_line_error(code, err, s.csv() + ": /: ", "interrupted run (4 of 10 rows)"));
+  EXPECT_TRUE(one_line_error(code, err, s.csv() + ": /: ", "interrupted run (4 of 30 rows)"));
   EXPECT_NE(err.find("--resume"), std::string::npos) << err;
   EXPECT_NE(err.find("--overwrite"), std::string::npos) << err;
   EXPECT_EQ(slurp(s.csv()), csv);  // nothing touched
