@@ -824,9 +824,12 @@ std::string angle_that_assembles(const json& document, const std::string& file) 
         const double value = angle.get<double>() + sign * k * kAngleStep;
         trial["joints"][j]["angle"] = value;
         if (loads(trial, file)) {
+          // By name where the joint has one (a pointer accepts either).
+          const json& name = (*joints)[j].contains("name") ? (*joints)[j]["name"] : json();
+          const std::string joint = name.is_string() ? (json::json_pointer() / name.get<std::string>()).to_string().substr(1) : std::to_string(j);
           char text[160];
-          std::snprintf(text, sizeof text, "/joints/%zu/angle = %.6g assembles (it is %.6g)", j, value, angle.get<double>());
-          return text;
+          std::snprintf(text, sizeof text, " = %.6g assembles (it is %.6g)", value, angle.get<double>());
+          return "/joints/" + joint + "/angle" + text;
         }
       }
     }

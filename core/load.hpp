@@ -52,7 +52,8 @@ Model load_model_file(const std::string& path, const std::vector<Override>& over
 // load_model of `base` with the overrides applied, where a failure says what to change: one
 // the overrides cause names the override that does (labels[i], e.g. "--set /x=1", or the
 // pointer), and an initial pose that does not assemble names a joint angle of /joints that
-// makes it assemble, with its value. Costs extra loads only when loading fails.
+// makes it assemble (by the joint's name), with its value. Costs extra loads only when
+// loading fails.
 Model load_model_explained(const nlohmann::json& base, const std::vector<Override>& overrides, const std::vector<std::string>& labels,
                            const std::string& file);
 

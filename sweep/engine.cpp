@@ -180,7 +180,7 @@ class PointEvaluator {
     try {
       model.emplace(load_model(document_, study_.model_file));
     } catch (const InputError& e) {
-      return failed(index, row, kInvalidModel, e.what());
+      return failed(index, row, kInvalidModel, e.what() + culprit_axis());
     } catch (const std::exception& e) {
       return failed(index, row, kInternalError, std::string("loading the model: ") + e.what());
     }
@@ -196,6 +196,26 @@ class PointEvaluator {
   }
 
  private:
+  // " (caused by axis 'k' = 2500)": the first axis whose value, put back to the model's (which
+  // loads: load_study checked it), makes the point's model load; "" if none alone does. Costs
+  // loads only for a point that did not load.
+  std::string culprit_axis() {
+    if (slots_.size() < 2) return slots_.empty() ? "" : " (caused by axis '" + study_.axes[0].name + "' = " + slots_[0]->dump() + ")";
+    for (std::size_t a = 0; a < slots_.size(); ++a) {
+      const nlohmann::json value = *slots_[a];
+      *slots_[a] = study_.model_document.at(study_.axis_pointers[a]);
+      bool loads = true;
+      try {
+        (void)load_model(document_, study_.model_file);
+      } catch (const std::exception&) {
+        loads = false;
+      }
+      *slots_[a] = value;
+      if (loads) return " (caused by axis '" + study_.axes[a].name + "' = " + value.dump() + ")";
+    }
+    return "";
+  }
+
   void failed(std::uint64_t index, Row& row, const char* status, const std::string& message) {
     row.status = status;
     format_row(row.text, index, study_, values_.data(), nullptr, status, message);

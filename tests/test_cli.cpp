@@ -363,11 +363,11 @@ TEST(Cli, AnAssemblyFailureNamesTheSetAndTheAngleThatFixesIt) {
   const std::string set = "/bodies/3/points/foot=[0.027,0]";
   const CliResult r = run_cli({"validate", prototype_path(), "--set", set});
   EXPECT_TRUE(user_error(r, prototype_path(), "/bodies/0/outline", "below the ground (caused by --set " + set + ")")) << describe(r);
-  const std::string marker = "; /joints/1/angle = ";
+  const std::string marker = "; /joints/knee/angle = ";  // by name
   const auto at = r.err.find(marker);
   ASSERT_NE(at, std::string::npos) << r.err;
   const std::string value = r.err.substr(at + marker.size(), r.err.find(' ', at + marker.size()) - at - marker.size());
-  const CliResult fixed = run_cli({"validate", prototype_path(), "--set", set, "--set", "/joints/1/angle=" + value});
+  const CliResult fixed = run_cli({"validate", prototype_path(), "--set", set, "--set", "/joints/knee/angle=" + value});
   EXPECT_EQ(fixed.exit_code, 0) << describe(fixed);
 }
 

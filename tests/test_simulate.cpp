@@ -1292,7 +1292,9 @@ TEST(Simulate, TheLandEventNamesThePointOnTheGroundAtTheEnd) {
     ASSERT_TRUE(std::isfinite(named_y)) << "no contact point is named " << named;
     EXPECT_NEAR(named_y, 0.0, 1e-9) << named << " is not on the ground; " << lowest_name << " is lowest at " << lowest;
     EXPECT_EQ(named, lowest_name);
-    if (k == 2500.0) EXPECT_EQ(named, "body.outline[0]");  // the case the issue found
+    if (k == 2500.0) {
+      EXPECT_EQ(named, "body.outline[0]");  // the case the issue found
+    }
   }
 }
 
