@@ -225,7 +225,8 @@ struct OptimizeArgs {
 
 // optimize --dry-run: the study as it will run (the model after "set", the optimize block),
 // how many points start it (scan points, or starts) and the first of them, on stdout (JSON),
-// without simulating or writing anything.
+// without simulating or writing a file (loading the study makes its output folders, as for
+// every optimize command).
 int optimize_dry_run(const jumpsim::optim::OptimizeStudy& study) {
   namespace op = jumpsim::optim;
   nlohmann::json first = nlohmann::json::array();
@@ -255,7 +256,7 @@ int optimize_dry_run(const jumpsim::optim::OptimizeStudy& study) {
   std::cout << jumpsim::json_text(out) << "\n";
   flush_stdout();
   std::cerr << "jumpsim optimize: dry run: " << points << " " << (study.goal == op::Goal::zero_crossing ? "scan points" : "starts")
-            << "; nothing simulated, nothing written\n";
+            << "; nothing simulated, no file written\n";
   return 0;
 }
 

@@ -103,7 +103,9 @@ nlohmann::json result_to_json(const Model& m, const Result& r) {
 void print_summary(std::ostream& out, const Model& m, const Result& r) {
   auto line = [&](const char* label, double value, const char* unit, double scale = 1.0) {
     out << "  " << std::left << std::setw(26) << label;
-    if (std::isfinite(value))
+    if (std::isfinite(value) && value != 0 && std::abs(value * scale) < 1e-2)  // small: 4 digits, not 0.0000
+      out << std::scientific << std::setprecision(3) << value * scale << " " << unit << "\n";
+    else if (std::isfinite(value))
       out << std::fixed << std::setprecision(4) << value * scale << " " << unit << "\n";
     else
       out << "-\n";

@@ -405,7 +405,7 @@ TEST(Cli, OptimizeDryRunSimulatesNothing) {
   EXPECT_EQ(j.at("scan_points"), 11);
   EXPECT_EQ(j.at("first_points")[1], json({{"stiffness", 1100.0}}));
   EXPECT_FALSE(j.contains("simulations"));
-  EXPECT_EQ(r.err, "jumpsim optimize: dry run: 11 scan points; nothing simulated, nothing written\n");
+  EXPECT_EQ(r.err, "jumpsim optimize: dry run: 11 scan points; nothing simulated, no file written\n");
 }
 
 TEST(Cli, RunJsonPrintsOneResultObject) {
