@@ -17,6 +17,7 @@ json sample_json(const Sample& s) {
   json j = {{"value", s.x}, {"output", number_or_null(s.f)}, {"status", s.ok() ? "ok" : s.status}};
   if (!s.ok() && s.status == "ok") j["status"] = "nan_output";
   if (!s.message.empty()) j["message"] = s.message;
+  if (*s.epj_end) j["epj_end"] = s.epj_end;
   return j;
 }
 

@@ -23,6 +23,7 @@ struct Sample {
   double f = NAN;
   std::string status = "ok";
   std::string message;
+  const char* epj_end = "";  // how the EPJ ended the jump (core's epj_end_name); "" if not simulated or no EPJ
   bool ok() const { return std::isfinite(f); }
 };
 

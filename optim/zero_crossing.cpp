@@ -22,6 +22,7 @@ Sample sample_of(double x, const sweep::PointResult& r, const sweep::OutputField
   s.x = x;
   s.status = r.status;
   s.message = r.message;
+  if (r.simulated) s.epj_end = epj_end_name(r.result.epj_end);
   if (r.simulated && r.result.status == Status::ok) {
     if (const std::string why = unmet_requirement(require, r.result); !why.empty()) {
       s.status = kUnmetRequire;

@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -119,6 +120,10 @@ TEST(OptimCli, ZeroCrossingOfAHeavierBodyThatLandsOnItsStop) {
   EXPECT_LT(std::abs(there.omega_final), 1e-6);
   EXPECT_LT(at(k - 0.01).omega_final * at(k + 0.01).omega_final, 0);
   EXPECT_EQ(j.at("failed_scan_points"), 0);
+  // Each scanned point says how its EPJ ended: relocked below the limit, on its stop above.
+  std::set<std::string> ends;
+  for (const json& s : j.at("scan")) ends.insert(s.at("epj_end").get<std::string>());
+  EXPECT_EQ(ends, (std::set<std::string>{"relocked", "on_stop"}));
   // The answer ends stderr: the root with its kind, in the JSON's units.
   char shown[32];
   std::snprintf(shown, sizeof shown, "%.6g", k);
