@@ -351,6 +351,14 @@ TEST(Cli, ValidateOfAStudyNamesTheAxisValueThatDoesNotLoad) {
   EXPECT_NE(r.err.find("must be positive, got -0.1 (caused by axis 'm' = -0.1)"), std::string::npos) << r.err;
 }
 
+TEST(Cli, ValidateOfAStudyTakesNoSet) {
+  const CliResult r = run_cli({"validate", test::source_path("configs/sweep_stiffness.json"), "--set", "/epj/stiffness=1"});
+  EXPECT_TRUE(user_error(r)) << describe(r);
+  EXPECT_NE(r.err.find("a study sets its model's values in \"set\""), std::string::npos) << r.err;
+  const CliResult z = run_cli({"validate", test::source_path("configs/zero_stiffness.json"), "--set", "/epj/stiffness=1"});
+  EXPECT_TRUE(user_error(z)) << describe(z);
+}
+
 TEST(Cli, ValidateAcceptsAnOptimizeStudy) {
   const CliResult r = run_cli({"validate", test::source_path("configs/zero_stiffness.json")});
   ASSERT_EQ(r.exit_code, 0) << describe(r);

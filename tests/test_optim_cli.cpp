@@ -161,6 +161,11 @@ TEST(OptimCli, RequireNamesAnOutcome) {
   r = error_of(json::array({"relocked"}));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("/optimize/require: expected an object"), std::string::npos) << r.err;
+  // A category is an outcome to require, not a number to find the roots of.
+  const std::string study = write_study(dir, {{"mode", "zero_crossing"}, {"param", "/epj/stiffness"}, {"bounds", {1000, 2000}}, {"output", "epj_end"}});
+  r = run_cli({"optimize", study});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("/optimize/output: 'epj_end' is a category, not a number"), std::string::npos) << r.err;
 }
 
 TEST(OptimCli, TraceWritesACurveOfRoots) {
@@ -195,6 +200,29 @@ TEST(OptimCli, TraceWritesACurveOfRoots) {
   EXPECT_LT((k2 - k1) * d_omega_dx * d_omega_dk, 0);
   const json j = json::parse(r.out);
   EXPECT_EQ(j.at("curve").size(), 3u);
+}
+
+// "require" in a design study: a point without the outcome is a failed evaluation (status
+// unmet_require in the history), and the best point has it. The prototype lands on its opening
+// stop at the stiff end of 2000..3000 N/m, where omega_final is largest.
+TEST(OptimCli, RequireKeepsTheBestPointToOutcomesThatMeetIt) {
+  TempDir dir;
+  const std::string study = write_study(
+      dir,
+      {{"mode", "maximize"},
+       {"objective", "omega_final"},
+       {"parameters", json::array({{{"name", "k"}, {"param", "/epj/stiffness"}, {"bounds", {2000, 3000}}, {"start", 2200}}})},
+       {"require", {{"epj_end", "relocked"}}},
+       {"stop", {{"maxeval", 30}, {"xtol_abs", 1}}}},
+      {{"csv", dir.file("history.csv")}});
+  const auto r = run_cli({"optimize", study});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  ASSERT_TRUE(j.at("best").is_object()) << r.out.substr(0, 300);
+  EXPECT_EQ(j["best"]["result"]["epj_end"], "relocked");
+  EXPECT_EQ(j["best"]["result"]["relocked"], true);
+  EXPECT_NE(slurp(dir.file("history.csv")).find(",unmet_require,\"epj_end is on_stop, required relocked\"\n"), std::string::npos);
+  EXPECT_NE(r.err.find("jumpsim optimize: best: omega_final = "), std::string::npos) << r.err;
 }
 
 TEST(OptimCli, MaximiseUnderAConstraint) {
