@@ -180,6 +180,38 @@ std::string resolve_names(const json& document, const std::string& pointer) {
   return renamed ? out.to_string() : pointer;
 }
 
+std::string name_pointer(const json& document, const std::string& pointer) {
+  const std::string indexed = resolve_names(document, pointer);
+  json::json_pointer parsed;
+  try {
+    parsed = json::json_pointer(indexed);
+  } catch (const json::exception&) {
+    return pointer;
+  }
+  std::vector<std::string> tokens;
+  for (json::json_pointer p = parsed; !p.empty(); p = p.parent_pointer()) tokens.insert(tokens.begin(), p.back());
+  auto is_index = [](const std::string& t) { return !t.empty() && t.size() < 10 && t.find_first_not_of("0123456789") == std::string::npos; };
+  json::json_pointer out;
+  const json* node = &document;
+  for (const std::string& token : tokens) {
+    const json* next = nullptr;
+    std::string written = token;
+    if (node && node->is_array() && is_index(token) && std::stoul(token) < node->size()) {
+      next = &(*node)[std::stoul(token)];
+      // By name where that name is the element's alone and cannot be read as an index.
+      const json& name = next->is_object() && next->contains("name") ? (*next)["name"] : json();
+      if (name.is_string() && !name.get<std::string>().empty() && !is_index(name.get<std::string>()) &&
+          std::count_if(node->begin(), node->end(), [&](const json& e) { return e.is_object() && e.contains("name") && e["name"] == name; }) == 1)
+        written = name.get<std::string>();
+    } else if (node && node->is_object() && node->contains(token)) {
+      next = &(*node)[token];
+    }
+    out /= written;
+    node = next;
+  }
+  return out.to_string();
+}
+
 void apply_override(json& document, const Override& o, const std::string& file) {
   json::json_pointer ptr;
   try {

@@ -44,6 +44,9 @@ Override parse_override(const std::string& assignment, const std::string& file);
 // /bodies/0/mass when bodies[0] has "name": "body" (bodies, joints, springs, stops, couplings;
 // a body's points are an object, named already). A number is always an index.
 std::string resolve_names(const nlohmann::json& document, const std::string& pointer);
+// The other way: every element of an array that has a name of its own spelt by that name
+// (/bodies/0/mass -> /bodies/body/mass), as manifests write a pointer.
+std::string name_pointer(const nlohmann::json& document, const std::string& pointer);
 void apply_override(nlohmann::json& document, const Override& o, const std::string& file);  // by name or index
 
 Model load_model(const nlohmann::json& document, const std::string& file);

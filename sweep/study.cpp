@@ -229,7 +229,8 @@ class StudyBuilder {
         case Axis::Kind::uniform: spec = {a.a, a.b}; break;
         case Axis::Kind::normal: spec = {{"mean", a.a}, {"sd", a.b}}; break;
       }
-      axes.push_back({{"name", a.name}, {"param", a.param}, {kind_name(a.kind), spec}});
+      // By name: a study that names the body and one that gives its index are the same study.
+      axes.push_back({{"name", a.name}, {"param", name_pointer(s_.model_document, a.param)}, {kind_name(a.kind), spec}});
     }
     json outputs = json::array();
     for (const OutputField* f : s_.outputs) outputs.push_back(f->name);

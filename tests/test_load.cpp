@@ -581,6 +581,8 @@ TEST(Override, NamedElementsResolveLikeTheirIndex) {
   };
   for (const auto& [named, indexed] : pairs) {
     EXPECT_EQ(resolve_names(doc, named), indexed) << named;
+    EXPECT_EQ(name_pointer(doc, indexed), named) << indexed;  // and back, by name
+    EXPECT_EQ(name_pointer(doc, named), named) << named;
     const json* v = doc.contains(json::json_pointer(indexed)) ? &doc.at(json::json_pointer(indexed)) : nullptr;
     if (!v) continue;
     json by_name = doc, by_index = doc;

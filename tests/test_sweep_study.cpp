@@ -396,6 +396,8 @@ TEST(SweepStudy, ANamePointerIsTheIndexPointer) {
   EXPECT_EQ(test::slurp(dir.file("out.csv")), test::slurp(dir.file("index.csv")));
   const json a = json::parse(test::slurp(dir.file("out.csv.json"))), b = json::parse(test::slurp(dir.file("index.csv.json")));
   EXPECT_EQ(a["hash"], b["hash"]);  // the same study
+  EXPECT_EQ(a["study"]["axes"][0]["param"], "/bodies/body/mass");  // written back by name
+  EXPECT_EQ(b["study"]["axes"][0]["param"], "/bodies/body/mass");
 }
 
 }  // namespace
