@@ -298,7 +298,7 @@ void terminate(HybridState& h, Status s, std::string message) {
 void landing(HybridState& h, Result& r, const Workspace& ws, double t, const std::string& what) {
   r.events.push_back({"land:" + what, t});
   r.t_land = t;
-  if (ws.mode.epj == EpjState::open || ws.mode.epj == EpjState::at_stop)
+  if (ws.mode.epj == EpjState::open)
     terminate(h, Status::ok, "landed on " + what + " with the EPJ open (no single rate: omega_final undefined)");
   else
     terminate(h, Status::ok, "landed on " + what + " with a joint still free (no single rate: omega_final undefined)");
