@@ -5,8 +5,6 @@
 #include "core/kinematics.hpp"
 #include "core/load.hpp"
 #include "core/outputs.hpp"
-#include "optim/study.hpp"
-#include "sweep/study.hpp"
 
 #include <cerrno>
 #include <cmath>
@@ -20,12 +18,6 @@ namespace jumpsim::cli {
 namespace {
 
 using nlohmann::json;
-
-void flush_checked() {
-  errno = 0;
-  std::cout.flush();
-  if (!std::cout) throw InputError("standard output", "", std::string("cannot write: ") + std::strerror(errno ? errno : EIO));
-}
 
 json xy(const Vec2& p) { return json::array({p.x(), p.y()}); }
 
@@ -81,7 +73,7 @@ json pose_to_json(const Model& m) {
           {"contacts", contacts}};
 }
 
-void print_pose(std::ostream& out, const Model& m) {
+void print_pose_text(std::ostream& out, const Model& m) {
   const json p = pose_to_json(m);
   auto mm = [](const json& v) {
     const auto rounded = [](double m) { return std::abs(m) < 5e-6 ? 0.0 : m * 1e3; };  // no "-0.00" for a rounding error
@@ -105,43 +97,11 @@ void print_pose(std::ostream& out, const Model& m) {
   out.unsetf(std::ios::floatfield);
 }
 
-// A study names its kind by its block; a model has bodies.
-const char* study_kind(const json& doc) {
-  if (!doc.is_object() || doc.contains("bodies")) return nullptr;
-  if (doc.contains("sweep")) return "sweep";
-  if (doc.contains("optimize")) return "optimize";
-  return nullptr;
-}
-
 }  // namespace
 
-int validate_command(const ValidateArgs& a) {
-  const char* kind = study_kind(read_json_file(a.file));
-  if (kind) {
-    if (a.pose) throw InputError(a.file, "", "--pose draws a model; this is a study (its model: see \"model\")");
-    if (!a.sets.empty()) throw InputError(a.file, "", "--set changes a model; a study fixes values with its \"set\" block");
-    if (std::string(kind) == "sweep") {
-      const sweep::Study s = sweep::load_study(a.file);
-      std::cout << a.file << ": ok (sweep study: " << s.points.size() << " points on " << s.model_file << ")\n";
-    } else {
-      const optim::OptimizeStudy s = optim::load_optimize_study(a.file);
-      std::cout << a.file << ": ok (optimize study: " << optim::goal_name(s.goal) << " on " << s.model_file << ")\n";
-    }
-    flush_checked();
-    return 0;
-  }
-  std::vector<Override> overrides;
-  for (const std::string& s : a.sets) overrides.push_back(parse_override(s, a.file));
-  const Model m = load_model_file(a.file, overrides);
-  if (a.json)
-    std::cout << json_text(pose_to_json(m)) << "\n";
-  else if (a.pose)
-    print_pose(std::cout, m);
-  else
-    std::cout << a.file << ": ok (" << m.bodies.size() << " bodies, " << m.joints.size() << " joints, " << m.contacts.size()
-              << " contact points)\n";
-  flush_checked();
-  return 0;
+void print_pose(std::ostream& out, const Model& model, bool json) {
+  if (json) out << json_text(pose_to_json(model)) << "\n";
+  else print_pose_text(out, model);
 }
 
 }  // namespace jumpsim::cli

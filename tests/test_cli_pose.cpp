@@ -110,10 +110,10 @@ TEST(CliPose, PoseTextNamesEveryBodyAndJoint) {
 TEST(CliPose, ValidateChecksStudies) {
   const CliResult sweep = run_cli({"validate", test::source_path("configs/examples/epj_sweep.json")});
   EXPECT_EQ(sweep.exit_code, 0) << describe(sweep);
-  EXPECT_NE(sweep.out.find("sweep study: 52 points"), std::string::npos) << sweep.out;
+  EXPECT_NE(sweep.out.find("ok (sweep study, grid, 52 points;"), std::string::npos) << sweep.out;
   const CliResult zero = run_cli({"validate", test::source_path("configs/zero_stiffness.json")});
   EXPECT_EQ(zero.exit_code, 0) << describe(zero);
-  EXPECT_NE(zero.out.find("optimize study: zero_crossing"), std::string::npos) << zero.out;
+  EXPECT_NE(zero.out.find("ok (optimisation study, zero_crossing"), std::string::npos) << zero.out;
   // A mistake in a study is found without running it: one line naming the file and pointer.
   json study = test::read_document("configs/examples/hopper_sweep.json");
   study["model"] = test::source_path("configs/examples/hopper.json");

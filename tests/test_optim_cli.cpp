@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -74,10 +75,11 @@ TEST(OptimCli, ResultsDoNotDependOnThreads) {
 }
 
 TEST(OptimCli, FailedScanPointsAreReportedNotSkipped) {
-  // Stiff springs make the EPJ miss its relock (no_relock) in the current prototype.
+  // Stiff springs make the EPJ miss its relock in the current prototype (its module rests on the
+  // opening stop): ok jumps, which the study's "require" turns into failed points.
   TempDir dir;
   const std::string study = write_study(dir, {{"mode", "zero_crossing"}, {"param", "/epj/stiffness"}, {"bounds", {2500, 4000}},
-                                              {"output", "omega_final"}, {"scan", 4}});
+                                              {"output", "omega_final"}, {"scan", 4}, {"require", {{"relocked", true}}}});
   const auto r = run_cli({"optimize", study});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json j = json::parse(r.out);
@@ -86,11 +88,84 @@ TEST(OptimCli, FailedScanPointsAreReportedNotSkipped) {
     if (s.at("status") != "ok") {
       ++failed;
       EXPECT_TRUE(s.at("output").is_null());
-      EXPECT_TRUE(s.contains("message"));
+      EXPECT_EQ(s.at("status"), optim::kUnmetRequire);
+      EXPECT_EQ(s.at("message"), "relocked is false, required true");
     }
   EXPECT_GT(failed, 0);
   EXPECT_EQ(j.at("failed_scan_points").get<int>(), failed);
   EXPECT_NE(j.at("message").get<std::string>().find("scanned points failed"), std::string::npos);
+}
+
+// A heavier robot whose crossing lies where the EPJ does not relock but the module rests on its
+// opening stop: rigid in the air, so omega_final is defined and the root is found. Requiring a
+// relock leaves no root, and every point past the relock limit is a failed scan point.
+TEST(OptimCli, ZeroCrossingOfAHeavierBodyThatLandsOnItsStop) {
+  const std::string study = test::source_path("tests/models/zero_stiffness_heavy_body.json");
+  const auto r = run_cli({"optimize", study, "--threads", "2"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  ASSERT_EQ(j.at("roots").size(), 1u) << r.err;
+  const json& root = j["roots"][0];
+  EXPECT_EQ(root.at("kind"), "crossing");
+  const double k = root.at("value");
+  json doc = test::compression_prototype_document();
+  doc["bodies"][0]["mass"] = 0.35;
+  auto at = [&](double stiffness) {
+    doc["epj"]["stiffness"] = stiffness;
+    return simulate(load_model(doc, "heavy.json"));
+  };
+  const Result there = at(k);
+  EXPECT_EQ(there.status, Status::ok);
+  EXPECT_EQ(there.epj_end, EpjEnd::on_stop);  // the case the old no_relock status hid
+  EXPECT_LT(std::abs(there.omega_final), 1e-6);
+  EXPECT_LT(at(k - 0.01).omega_final * at(k + 0.01).omega_final, 0);
+  EXPECT_EQ(j.at("failed_scan_points"), 0);
+  // Each scanned point says how its EPJ ended: relocked below the limit, on its stop above.
+  std::set<std::string> ends;
+  for (const json& s : j.at("scan")) ends.insert(s.at("epj_end").get<std::string>());
+  EXPECT_EQ(ends, (std::set<std::string>{"relocked", "on_stop"}));
+  // The answer ends stderr: the root with its kind, in the JSON's units.
+  char shown[32];
+  std::snprintf(shown, sizeof shown, "%.6g", k);
+  EXPECT_NE(r.err.find("jumpsim optimize: root 0: stiffness = " + std::string(shown) + " (crossing), omega_final = "), std::string::npos) << r.err;
+
+  // With "require": {"relocked": true} the same points fail past the relock limit.
+  TempDir dir;
+  json s = json::parse(slurp(study));
+  s["model"] = test::source_path("configs/alternatives/prototype_compression.json");
+  s["optimize"]["require"] = {{"relocked", true}};
+  const auto required = run_cli({"optimize", dir.write("s.json", s.dump()), "--threads", "2"});
+  ASSERT_EQ(required.exit_code, 0) << required.err;
+  const json jr = json::parse(required.out);
+  EXPECT_TRUE(jr.at("roots").empty()) << required.out.substr(0, 400);
+  EXPECT_GT(jr.at("failed_scan_points").get<int>(), 0);
+  EXPECT_NE(required.err.find("jumpsim optimize: no root of omega_final in stiffness = 1000 .. 1800"), std::string::npos) << required.err;
+}
+
+TEST(OptimCli, RequireNamesAnOutcome) {
+  TempDir dir;
+  auto error_of = [&](const json& require) {
+    const std::string study = write_study(dir, {{"mode", "zero_crossing"}, {"param", "/epj/stiffness"}, {"bounds", {1000, 2000}},
+                                                {"output", "omega_final"}, {"require", require}});
+    return run_cli({"optimize", study});
+  };
+  auto r = error_of({{"jump_height", 1}});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("/optimize/require/jump_height: 'jump_height' is not an outcome"), std::string::npos) << r.err;
+  r = error_of({{"relocked", "yes"}});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("/optimize/require/relocked: expected true or false"), std::string::npos) << r.err;
+  r = error_of({{"epj_end", "closed"}});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("/optimize/require/epj_end: expected one of shut, relocked, on_stop, open, got \"closed\""), std::string::npos) << r.err;
+  r = error_of(json::array({"relocked"}));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("/optimize/require: expected an object"), std::string::npos) << r.err;
+  // A category is an outcome to require, not a number to find the roots of.
+  const std::string study = write_study(dir, {{"mode", "zero_crossing"}, {"param", "/epj/stiffness"}, {"bounds", {1000, 2000}}, {"output", "epj_end"}});
+  r = run_cli({"optimize", study});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("/optimize/output: 'epj_end' is a category, not a number"), std::string::npos) << r.err;
 }
 
 TEST(OptimCli, TraceWritesACurveOfRoots) {
@@ -102,6 +177,7 @@ TEST(OptimCli, TraceWritesACurveOfRoots) {
   const std::string study = write_study(dir,
                                         {{"mode", "zero_crossing"}, {"param", "/epj/stiffness"}, {"bounds", {300, 4000}},
                                          {"output", "omega_final"}, {"scan", 12}, {"xtol_abs", 1e-2},
+                                         {"require", {{"relocked", true}}},
                                          {"trace", {{"name", "x"}, {"param", "/epj/joint_x"}, {"values", {x0, x1, x_none}}}}},
                                         {{"csv", dir.file("trace.csv")}});
   const auto r = run_cli({"optimize", study});
@@ -114,7 +190,7 @@ TEST(OptimCli, TraceWritesACurveOfRoots) {
   EXPECT_EQ(row1.rfind(format_number(x0) + ",0,", 0), 0u) << row1;
   EXPECT_NE(row1.find(",crossing,"), std::string::npos);
   EXPECT_EQ(row2.rfind(format_number(x1) + ",0,", 0), 0u) << row2;
-  EXPECT_NE(row3.find(",none,"), std::string::npos) << row3;  // no crossing in 300..4000 8 mm back
+  EXPECT_NE(row3.find(",none,"), std::string::npos) << row3;  // no crossing that relocks in 300..4000 8 mm back
   // Along the curve omega_final stays zero: k* moves against x when omega_final rises with both
   // (or falls with both), with x when they act in opposite senses.
   const double k1 = std::stod(row1.substr(row1.find(",0,") + 3)), k2 = std::stod(row2.substr(row2.find(",0,") + 3));
@@ -124,6 +200,29 @@ TEST(OptimCli, TraceWritesACurveOfRoots) {
   EXPECT_LT((k2 - k1) * d_omega_dx * d_omega_dk, 0);
   const json j = json::parse(r.out);
   EXPECT_EQ(j.at("curve").size(), 3u);
+}
+
+// "require" in a design study: a point without the outcome is a failed evaluation (status
+// unmet_require in the history), and the best point has it. The prototype lands on its opening
+// stop at the stiff end of 2000..3000 N/m, where omega_final is largest.
+TEST(OptimCli, RequireKeepsTheBestPointToOutcomesThatMeetIt) {
+  TempDir dir;
+  const std::string study = write_study(
+      dir,
+      {{"mode", "maximize"},
+       {"objective", "omega_final"},
+       {"parameters", json::array({{{"name", "k"}, {"param", "/epj/stiffness"}, {"bounds", {2000, 3000}}, {"start", 2200}}})},
+       {"require", {{"epj_end", "relocked"}}},
+       {"stop", {{"maxeval", 30}, {"xtol_abs", 1}}}},
+      {{"csv", dir.file("history.csv")}});
+  const auto r = run_cli({"optimize", study});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  ASSERT_TRUE(j.at("best").is_object()) << r.out.substr(0, 300);
+  EXPECT_EQ(j["best"]["result"]["epj_end"], "relocked");
+  EXPECT_EQ(j["best"]["result"]["relocked"], true);
+  EXPECT_NE(slurp(dir.file("history.csv")).find(",unmet_require,\"epj_end is on_stop, required relocked\"\n"), std::string::npos);
+  EXPECT_NE(r.err.find("jumpsim optimize: best: omega_final = "), std::string::npos) << r.err;
 }
 
 TEST(OptimCli, MaximiseUnderAConstraint) {
@@ -240,21 +339,21 @@ TEST(OptimCli, BadStudiesExitTwoWithOneLine) {
 TEST(OptimEvaluate, BatchInOrderWithStatusesAndSameForAnyThreads) {
   const json doc = test::compression_prototype_document();
   const sweep::PointEvaluator ev(doc, "prototype.json");
-  // Two stiffnesses around the prototype's (both relock), a negative one, a far too stiff one.
+  // Two stiffnesses around the prototype's (both relock), a negative one, and a ground too
+  // slippery for the stance.
   const double k0 = doc["epj"]["stiffness"], k_lo = 0.9 * k0, k_hi = 1.1 * k0;
   const std::vector<sweep::PointValues> points{
-      {{"/epj/stiffness", k_lo}}, {{"/epj/stiffness", -5.0}}, {{"/epj/stiffness", k_hi}}, {{"/epj/stiffness", 10 * k0}}};
+      {{"/epj/stiffness", k_lo}}, {{"/epj/stiffness", -5.0}}, {{"/epj/stiffness", k_hi}}, {{"/ground/mu", 0.05}}};
   const auto one = ev.evaluate(points, 1), two = ev.evaluate(points, 2);
   ASSERT_EQ(one.size(), 4u);
   EXPECT_EQ(one[0].status, "ok");
   EXPECT_EQ(one[1].status, sweep::kInvalidModel);
   EXPECT_FALSE(one[1].simulated);
   EXPECT_NE(one[1].message.find("/epj/stiffness"), std::string::npos);
-  // A physical failure (which one depends on the calibration: no_relock or slip), passed on
-  // as the simulation's own status.
-  EXPECT_NE(one[3].status, "ok");
+  // A physical failure, passed on as the simulation's own status.
+  EXPECT_EQ(one[3].status, "slip");
   EXPECT_TRUE(one[3].simulated);
-  EXPECT_EQ(one[3].status, status_name(result_at({{"/epj/stiffness", 10 * k0}}).status));
+  EXPECT_EQ(one[3].status, status_name(result_at({{"/ground/mu", 0.05}}).status));
   EXPECT_EQ(one[2].status, "ok");
   EXPECT_NE(one[0].result.omega_final, one[2].result.omega_final);  // the stiffness matters
   for (std::size_t i = 0; i < 4; ++i) {
