@@ -50,7 +50,7 @@ std::vector<TargetFit> fit_targets(const CalibrateSpec& c, const std::vector<swe
 }
 
 // The first case that failed (not simulated, or not ok), as "case NAME: message"; "" if none.
-// A case without the study's required outcomes fails too (status unmet_require).
+// A case without the study's or its own required outcomes fails too (status unmet_require).
 bool first_failure(const OptimizeStudy& study, const std::vector<sweep::PointResult>& results, std::string& status, std::string& message) {
   const CalibrateSpec& c = study.calibrate;
   for (std::size_t k = 0; k < results.size(); ++k) {
@@ -59,11 +59,12 @@ bool first_failure(const OptimizeStudy& study, const std::vector<sweep::PointRes
       message = "case " + c.cases[k].name + ": " + results[k].message;
       return true;
     }
-    if (const std::string why = unmet_requirement(study.require, results[k].result); !why.empty()) {
-      status = kUnmetRequire;
-      message = "case " + c.cases[k].name + ": " + why;
-      return true;
-    }
+    for (const std::vector<Requirement>* require : {&study.require, &c.cases[k].require})
+      if (const std::string why = unmet_requirement(*require, results[k].result); !why.empty()) {
+        status = kUnmetRequire;
+        message = "case " + c.cases[k].name + ": " + why;
+        return true;
+      }
   }
   return false;
 }
@@ -73,7 +74,15 @@ json cases_json(const CalibrateSpec& c) {
   for (const Case& k : c.cases) {
     json set = json::object();
     for (const Override& o : k.set) set[o.pointer] = o.value;
-    cases.push_back({{"name", k.name}, {"set", set}});
+    json c = {{"name", k.name}, {"set", set}};
+    if (!k.require.empty()) {
+      json require = json::object();
+      for (const Requirement& q : k.require) require[q.output->name] = q.output->kind == sweep::OutputKind::boolean
+                                                                          ? json(q.value != 0)
+                                                                          : json(sweep::output_text(*q.output, q.value));
+      c["require"] = require;
+    }
+    cases.push_back(c);
   }
   return cases;
 }

@@ -188,9 +188,13 @@ class StudyBuilder {
     r.finish();
   }
 
-  void read_require(Reader& r) {
+  void read_require(Reader& r) { s_.require = read_requirements(r); }
+
+  // A "require" block ({"relocked": true, ...}), of the study or of one calibration case.
+  std::vector<Requirement> read_requirements(Reader& r) {
+    std::vector<Requirement> out;
     const json* block = r.optional("require");
-    if (!block) return;
+    if (!block) return out;
     if (!block->is_object()) r.fail("require", "expected an object of outcomes, like {\"relocked\": true}");
     for (const auto& [name, value] : block->items()) {
       const std::string where = join(r.at("require"), name);
@@ -213,8 +217,9 @@ class StudyBuilder {
         q.value = static_cast<double>(it - names.begin());
       }
       q.text = name + " = " + sweep::output_text(*f, q.value);
-      s_.require.push_back(q);
+      out.push_back(q);
     }
+    return out;
   }
 
   void read_zero_crossing(Reader& r) {
@@ -481,6 +486,7 @@ class StudyBuilder {
         for (const Override& o : k.set) pointers.push_back(o.pointer);
         check_loads(document, pointers, cr.at("set"));
       }
+      k.require = read_requirements(cr);
       cr.finish();
       c.cases.push_back(std::move(k));
     }

@@ -123,7 +123,8 @@ struct MinimizeSpec {
 
 struct Case {
   std::string name;
-  std::vector<Override> set;  // on top of the study's "set"
+  std::vector<Override> set;         // on top of the study's "set"
+  std::vector<Requirement> require;  // on top of the study's "require"
 };
 
 // "value": the output should equal it; "min" / "max": a one-sided target, free on its side of

@@ -226,5 +226,51 @@ TEST(Calibrate, LeastSquaresIsTheSameForAnyThreadCountAndRun) {
   EXPECT_EQ(results[1], results[2]);
 }
 
+// A case's own "require" holds for that case only: the robot without its EPJ never relocks, so
+// asking it of that case fails the start (status unmet_require, naming the case), while the same
+// requirement on the EPJ case alone fits, and the result lists it with its case.
+TEST(Calibrate, ACasesRequireHoldsForThatCaseOnly) {
+  const auto cases_required_on = [](const std::string& which) {
+    json cases = json::array({{{"name", "on"}}, {{"name", "off"}, {"set", {{"/epj/enabled", false}}}}});
+    for (json& c : cases)
+      if (c["name"] == which) c["require"] = {{"relocked", true}};
+    return cases;
+  };
+  const json targets = json::array({{{"case", "on"}, {"output", "omega_final"}, {"value", -0.3}},
+                                    {{"case", "off"}, {"output", "jump_height"}, {"value", 0.5}}});
+  for (const std::string which : {"on", "off"}) {
+    TempDir dir;
+    const std::string path = write_study(dir, {{"algorithm", "levenberg_marquardt"},
+                                               {"parameters", json::array({stiffness_parameter(0.9 * k0(), 1.1 * k0(), k0())})},
+                                               {"cases", cases_required_on(which)},
+                                               {"targets", targets},
+                                               {"stop", {{"max_iterations", 3}}}});
+    const json j = run_study(path);
+    if (which == "on") {
+      EXPECT_TRUE(j.at("objective").is_number()) << j.dump().substr(0, 400);
+      EXPECT_EQ(j["cases"][0]["require"], json({{"relocked", true}}));
+      EXPECT_FALSE(j["cases"][1].contains("require"));
+    } else {
+      EXPECT_FALSE(j.contains("objective") && j["objective"].is_number()) << j.dump().substr(0, 400);
+      EXPECT_NE(slurp(dir.file("history.csv")).find(",unmet_require,\"case off: relocked is false, required true\""), std::string::npos)
+          << slurp(dir.file("history.csv"));
+    }
+  }
+}
+
+TEST(Calibrate, ACasesRequireNamesAnOutcome) {
+  TempDir dir;
+  const std::string path = write_study(dir, {{"algorithm", "levenberg_marquardt"},
+                                             {"parameters", json::array({stiffness_parameter(0.9 * k0(), 1.1 * k0(), k0())})},
+                                             {"cases", json::array({{{"name", "on"}, {"require", {{"omega_final", 0}}}}})},
+                                             {"targets", json::array({{{"case", "on"}, {"output", "omega_final"}, {"value", -0.3}}})}});
+  try {
+    optim::load_optimize_study(path);
+    FAIL() << "a number is not an outcome";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.pointer(), "/optimize/cases/0/require/omega_final") << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace jumpsim
