@@ -587,8 +587,8 @@ def opening_text(facts):
     st = facts.get("stop")
     if st:
         how = ("a module that reaches it is locked there" if st["lock"] else
-               "a module resting on it with the leg locked makes the robot rigid, and the run is `no_relock`, "
-               "as the switch never relocked")
+               "a module resting on it with the leg locked makes the robot rigid (`epj_end` `on_stop`: "
+               "the switch never relocked)")
         parts.append(f"its opening is limited to {st['opening']:.3g} rad ({math.degrees(st['opening']):.0f} deg) "
                      f"by the {'locking' if st['lock'] else 'one-sided'} stop `{st['name']}`: {how}")
     else:
@@ -786,18 +786,26 @@ def crossing_checks(model, runs):
 
 
 def relock_counts(sweeps):
-    """For each sweep, how its points with the EPJ end: relocked in the air, never opened (the switch released
-    but the module stayed on it; nothing to relock) or not relocked before landing (every other row)."""
+    """For each sweep, how its points with the EPJ end (the `epj_end` column): relocked in the air, never
+    released (`shut`: the rigid robot's jump), resting on a stop (`on_stop`), still
+    open at landing (`open`), or not landed at all (a failed status). `on_stop` is also a module that the
+    stance holds on the switch's stop at phi0 after the release."""
     out = {}
     for name in ("sweep_stiffness", "sweep_joint_x", "sweep_joint_y", "sweep_grid_xyk"):
         s = sweeps.get(name)
-        if not s or not s.ok() or "t_relock" not in s.rows[0]:
+        if not s or not s.ok() or "epj_end" not in s.rows[0]:
             continue
         rows = [r for r in s.rows if "epj" not in r or num(r["epj"]) in (True, 1.0)]
-        relocked = sum(1 for r in rows if relocks_in_air({"t_takeoff": num(r["t_takeoff"]), "t_relock": num(r["t_relock"])}))
-        never = sum(1 for r in rows if r["status"] == "ok" and not finite(num(r["t_relock"])))
-        out[name] = {"points": len(rows), "relock_in_air": relocked, "never_opened": never,
-                     "not_relocked": len(rows) - relocked - never}
+        count = lambda pred: sum(1 for r in rows if pred(r))
+        out[name] = {
+            "points": len(rows),
+            "relock_in_air": count(lambda r: r["epj_end"] == "relocked" and
+                                   relocks_in_air({"t_takeoff": num(r["t_takeoff"]), "t_relock": num(r["t_relock"])})),
+            "never_opened": count(lambda r: r["epj_end"] == "shut"),
+            "on_stop": count(lambda r: r["epj_end"] == "on_stop"),
+            "open_at_landing": count(lambda r: r["epj_end"] == "open"),
+            "not_landed": count(lambda r: r["status"] != "ok"),
+        }
     return out
 
 
@@ -819,13 +827,13 @@ def beyond_baseline_text(crossings, relocks):
     for name, c in relocks.items():
         pct = lambda n: f"{n} ({100 * n / c['points']:.1f} %)" if c["points"] else str(n)
         share.append([f"`configs/{name}.json`", c["points"], pct(c["relock_in_air"]), pct(c["never_opened"]),
-                      pct(c["not_relocked"])])
+                      pct(c["on_stop"]), pct(c["open_at_landing"]), pct(c["not_landed"])])
     if share:
-        lines.append(md_table(["sweep", "points with the EPJ", "relock in the air", "never open (shut all along)",
-                               "not relocked before landing"], share))
+        lines.append(md_table(["sweep", "points with the EPJ", "relock in the air", "never released", "land on a stop (held at phi0, or on the opening stop)",
+                               "land open", "did not land"], share))
         lines.append("")
         lines.append("The issue's goals: every point of the three paper sweeps relocks in the air, and at least 90 % "
-                     "of the xyk grid. A point whose EPJ never opens is the rigid robot's jump: nothing to relock.")
+                     "of the xyk grid. A point whose EPJ is never released, or stays held at phi0 after its release, jumps as the rigid robot.")
     return "\n".join(lines)
 
 
@@ -1082,9 +1090,9 @@ def write_md(path, ctx):
                           len(z.get("scan", [])) - sum(bad.values()), (status_text(bad) or "none") + " (scan)"])
     L.append(md_table(["study", "points", "ok", "not ok, by status"], srows))
     L.append("")
-    L.append("A failed point is a result: `no_relock` means the EPJ did not swing shut before landing, "
-             "`invalid_model` that the point's geometry is refused (a body below the ground), `slip` that the foot "
-             "slid, `no_takeoff`/`timeout` that the jump did not complete.")
+    L.append("A failed point is a result: `invalid_model` means that the point's geometry is refused (a body below "
+             "the ground), `slip` that the foot slid, `no_takeoff`/`timeout` that the jump did not complete. A jump "
+             "that lands is `ok` whatever its EPJ did; how the EPJ ended is in the table beside the mechanism checks.")
     L.append("")
 
     # calibration
