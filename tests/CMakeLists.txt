@@ -47,7 +47,7 @@ if(EXISTS /usr/bin/python3)
   execute_process(COMMAND /usr/bin/python3 -c "import jsonschema"
                   RESULT_VARIABLE JUMPSIM_PY_JSONSCHEMA OUTPUT_QUIET ERROR_QUIET)
   if(JUMPSIM_PY_JSONSCHEMA EQUAL 0)
-    add_test(NAME schema COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_schema.py)
+    add_test(NAME schema COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_schema.py $<TARGET_FILE:jumpsim>)
     set_tests_properties(schema PROPERTIES TIMEOUT 120)
   else()
     message(STATUS "schema test skipped: /usr/bin/python3 cannot import jsonschema (install python3-jsonschema)")

@@ -9,8 +9,12 @@ python3-jsonschema (scripts/deps.sh).
 """
 
 import glob
+import json
 import os
+import re
+import subprocess
 import sys
+import tempfile
 import unittest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -24,6 +28,37 @@ from test_docs import json_blocks, pages  # noqa: E402
 
 def schema(name):
     return jsonc.load(os.path.join(ROOT, "docs", "schema", f"{name}.schema.json"))
+
+
+JUMPSIM = None  # the jumpsim binary (argv[1]), for the outputs it knows
+
+
+def known_outputs():
+    """The outputs jumpsim knows, from its own message for an unknown one."""
+    with tempfile.TemporaryDirectory() as tmp:
+        study = {"model": os.path.join(ROOT, "configs", "examples", "hopper.json"),
+                 "sweep": {"mode": "grid", "axes": [{"name": "k", "param": "/torsion_springs/0/stiffness", "values": [0.3]}],
+                           "outputs": ["no_such_output"]}}
+        path = os.path.join(tmp, "s.json")
+        with open(path, "w", encoding="utf-8") as f:
+            json.dump(study, f)
+        r = subprocess.run([JUMPSIM, "validate", path], capture_output=True, text=True)
+    m = re.search(r"\(known: ([^)]*)\)", r.stderr)
+    if not m:
+        raise AssertionError(f"jumpsim did not list its outputs: {r.stderr}")
+    return [n.strip() for n in m.group(1).split(",")]
+
+
+def output_enums(node, found):
+    if isinstance(node, dict):
+        if "omega_final" in node.get("enum", []):
+            found.append(node["enum"])
+        for v in node.values():
+            output_enums(v, found)
+    elif isinstance(node, list):
+        for v in node:
+            output_enums(v, found)
+    return found
 
 
 def kind(doc):
@@ -60,6 +95,15 @@ class Schemas(unittest.TestCase):
             for line, text in json_blocks(page):
                 self.check(jsonc.loads(text), f"{os.path.relpath(page, ROOT)}:{line}")
 
+    @unittest.skipIf(JUMPSIM is None and len(sys.argv) < 2, "give the jumpsim binary")
+    def test_every_output_list_is_jumpsims(self):
+        known = known_outputs()
+        self.assertIn("omega_final", known)
+        enums = output_enums(schema("study"), [])
+        self.assertGreater(len(enums), 0)
+        for e in enums:
+            self.assertEqual(sorted(e), sorted(known), "the schema's outputs are not the ones jumpsim knows")
+
     def test_mistakes_are_caught(self):
         model = jsonc.load(os.path.join(ROOT, "configs", "examples", "hopper.json"))
         model["bodies"][0]["masss"] = 1.0
@@ -76,4 +120,6 @@ class Schemas(unittest.TestCase):
 
 
 if __name__ == "__main__":
+    if len(sys.argv) > 1:
+        JUMPSIM = sys.argv.pop(1)
     unittest.main(verbosity=2)
