@@ -351,6 +351,8 @@ int validate_optimize_study(const ValidateArgs& a) {
   namespace op = jumpsim::optim;
   refuse_model_flags_on_a_study(a);
   const op::OptimizeStudy study = op::load_optimize_study(a.path);
+  for (const std::string& why : op::parameter_extremes_refused(study))
+    std::cerr << one_line("jumpsim validate: note: " + a.path + ": " + why + "; the optimiser takes such points as failed") << "\n";
   if (!a.write_model.empty()) {
     jumpsim::sweep::refuse_input_as_output(a.write_model, {{"study", study.file}, {"model", study.model_path}});
     jumpsim::sweep::write_whole_file(a.write_model, jumpsim::json_text(study.model_document) + "\n");

@@ -554,6 +554,25 @@ class StudyBuilder {
 
 }  // namespace
 
+std::vector<std::string> parameter_extremes_refused(const OptimizeStudy& s) {
+  std::vector<std::string> refused;
+  std::vector<std::pair<const Parameter*, std::string>> params;  // with its pointer in the study
+  if (s.goal == Goal::zero_crossing) params.push_back({&s.zero.param, "/optimize/bounds"});
+  else
+    for (std::size_t i = 0; i < s.search.parameters.size(); ++i)
+      params.push_back({&s.search.parameters[i], "/optimize/parameters/" + std::to_string(i) + "/bounds"});
+  for (const auto& [p, where] : params)
+    for (const double v : {p->lo, p->hi}) {
+      const std::string label = p->name + " = " + format_number(v);
+      try {
+        (void)load_model_explained(s.model_document, {Override{p->param, v}}, {label}, s.model_file);
+      } catch (const InputError& error) {
+        refused.push_back(where + ": at " + label + ": " + error.what());
+      }
+    }
+  return refused;
+}
+
 std::string unmet_requirement(const std::vector<Requirement>& require, const Result& r) {
   for (const Requirement& q : require) {
     const double v = q.output->get(r);

@@ -193,4 +193,9 @@ struct OptimizeStudy {
 
 OptimizeStudy load_optimize_study(const std::string& path);
 
+// For `jumpsim validate`: each parameter at each of its bounds (the others at the model's values)
+// that the model refuses, as "POINTER: at NAME = VALUE: why". Not an error: the optimiser takes
+// such a point as a failed one (a wall), which a calibration of coupled lengths meets by design.
+std::vector<std::string> parameter_extremes_refused(const OptimizeStudy& study);
+
 }  // namespace jumpsim::optim

@@ -365,6 +365,37 @@ TEST(Cli, ValidateAcceptsAnOptimizeStudy) {
   EXPECT_NE(r.out.find("ok (optimisation study, zero_crossing, 55 scan points)"), std::string::npos) << r.out;
 }
 
+// validate loads the model with each optimisation parameter at each of its bounds, as a sweep's
+// axes at their extremes, and notes each bound the model refuses (the parameter's pointer in the
+// study and the value) without failing: the optimiser takes such a point as a failed one.
+TEST(Cli, ValidateOfAnOptimizeStudyNotesEveryParameterBoundTheModelRefuses) {
+  const test::TempDir dir;
+  const json zero = {{"model", prototype_path()},
+                     {"optimize", {{"mode", "zero_crossing"}, {"name", "k"}, {"param", "/epj/stiffness"}, {"bounds", {-100, 3000}},
+                                   {"output", "omega_final"}, {"scan", 5}}}};
+  const std::string zero_path = dir.write("zero.json", zero.dump());
+  const CliResult z = run_cli({"validate", zero_path});
+  EXPECT_EQ(z.exit_code, 0) << describe(z);
+  EXPECT_NE(z.err.find("jumpsim validate: note: " + zero_path + ": /optimize/bounds: at k = -100: "), std::string::npos) << describe(z);
+  EXPECT_EQ(z.err.find("k = 3000"), std::string::npos) << describe(z);
+  const json calibrate = {{"model", prototype_path()},
+                          {"optimize", {{"mode", "calibrate"}, {"algorithm", "levenberg_marquardt"},
+                                        {"parameters", json::array({{{"name", "k"}, {"param", "/epj/stiffness"}, {"bounds", {1000, 3000}}},
+                                                                    {{"name", "m"}, {"param", "/bodies/body/mass"}, {"bounds", {-0.1, 0.2}}}})},
+                                        {"targets", json::array({{{"output", "omega_final"}, {"value", 0}}})}}},
+                          {"output", {{"csv", dir.file("h.csv")}, {"model", dir.file("fit.json")}}}};
+  const std::string calibrate_path = dir.write("calibrate.json", calibrate.dump());
+  const CliResult c = run_cli({"validate", calibrate_path});
+  EXPECT_EQ(c.exit_code, 0) << describe(c);
+  EXPECT_NE(c.err.find("/optimize/parameters/1/bounds: at m = -0.1: "), std::string::npos) << describe(c);
+  EXPECT_EQ(c.err.find("/optimize/parameters/0/"), std::string::npos) << describe(c);
+  json fine = calibrate;
+  fine["optimize"]["parameters"][1]["bounds"] = {0.1, 0.2};
+  const CliResult ok = run_cli({"validate", dir.write("fine.json", fine.dump())});
+  EXPECT_EQ(ok.exit_code, 0) << describe(ok);
+  EXPECT_EQ(ok.err.find("note:"), std::string::npos) << describe(ok);
+}
+
 // The tibia 0.9 mm shorter: the --set puts the body's tail under the ground. The message
 // names the --set and the crouch angle that fixes it, with a value that assembles.
 TEST(Cli, AnAssemblyFailureNamesTheSetAndTheAngleThatFixesIt) {
