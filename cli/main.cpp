@@ -321,6 +321,15 @@ void refuse_model_flags_on_a_study(const ValidateArgs& a) {
   if (!a.sets.empty()) throw UsageError("jumpsim validate: --set applies to a model; a study sets its model's values in \"set\"");
 }
 
+// validate --write-model of a study: its model after the study's "set", never over the study or
+// the model file it names.
+void write_study_model(const std::string& out, const std::string& study_file, const std::string& model_path,
+                       const nlohmann::json& document) {
+  if (out.empty()) return;
+  jumpsim::sweep::refuse_input_as_output(out, {{"study", study_file}, {"model", model_path}});
+  jumpsim::sweep::write_whole_file(out, jumpsim::json_text(document) + "\n");
+}
+
 // validate of a sweep study: the model with "set" loads (load_study) and so does every axis at
 // its extreme values.
 int validate_sweep_study(const ValidateArgs& a) {
@@ -328,10 +337,7 @@ int validate_sweep_study(const ValidateArgs& a) {
   refuse_model_flags_on_a_study(a);
   const sw::Study study = sw::load_study(a.path);
   sw::check_axis_extremes(study);
-  if (!a.write_model.empty()) {
-    sw::refuse_input_as_output(a.write_model, {{"study", study.file}, {"model", study.model_path}});
-    sw::write_whole_file(a.write_model, jumpsim::json_text(study.model_document) + "\n");
-  }
+  write_study_model(a.write_model, study.file, study.model_path, study.model_document);
   std::string axes;
   for (std::size_t i = 0; i < study.axes.size(); ++i) {
     const sw::AxisExtremes e = sw::axis_extremes(study, i);
@@ -353,10 +359,7 @@ int validate_optimize_study(const ValidateArgs& a) {
   const op::OptimizeStudy study = op::load_optimize_study(a.path);
   for (const std::string& why : op::parameter_extremes_refused(study))
     std::cerr << one_line("jumpsim validate: note: " + a.path + ": " + why + "; the optimiser takes such points as failed") << "\n";
-  if (!a.write_model.empty()) {
-    jumpsim::sweep::refuse_input_as_output(a.write_model, {{"study", study.file}, {"model", study.model_path}});
-    jumpsim::sweep::write_whole_file(a.write_model, jumpsim::json_text(study.model_document) + "\n");
-  }
+  write_study_model(a.write_model, study.file, study.model_path, study.model_document);
   std::cout << a.path << ": ok (optimisation study, " << op::goal_name(study.goal);
   if (study.goal == op::Goal::zero_crossing) std::cout << ", " << study.zero.roots.scan << " scan points";
   else std::cout << ", " << study.search.parameters.size() << " parameters, " << study.search.starts << " starts";
