@@ -9,21 +9,25 @@
 
 namespace {
 
-jumpsim::Model prototype(bool epj) {
-  return jumpsim::load_model_file(std::string(JUMPSIM_SOURCE_DIR) + "/configs/prototype.json",
-                                  {{"/epj/enabled", epj}});
+jumpsim::Model prototype(bool epj, const char* method = nullptr) {
+  std::vector<jumpsim::Override> overrides{{"/epj/enabled", epj}};
+  if (method) overrides.push_back({"/solver/method", method});
+  return jumpsim::load_model_file(std::string(JUMPSIM_SOURCE_DIR) + "/configs/prototype.json", overrides);
 }
 
-void BM_PrototypeJump(benchmark::State& state, bool epj) {
-  const jumpsim::Model model = prototype(epj);
+// method: the model's own when null.
+void BM_PrototypeJump(benchmark::State& state, bool epj, const char* method) {
+  const jumpsim::Model model = prototype(epj, method);
   jumpsim::Workspace ws(model);
-  long rhs = 0;
+  long rhs = 0, steps = 0;
   for (auto _ : state) {
     jumpsim::Result r = jumpsim::simulate(model, ws);
     benchmark::DoNotOptimize(r.omega_final);
     rhs = r.rhs_evaluations;
+    steps = r.steps;
   }
   state.counters["rhs_evals"] = static_cast<double>(rhs);
+  state.counters["steps"] = static_cast<double>(steps);
 }
 
 void BM_LoadModel(benchmark::State& state) {
@@ -33,8 +37,12 @@ void BM_LoadModel(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK_CAPTURE(BM_PrototypeJump, with_epj, true)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_PrototypeJump, without_epj, false)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_PrototypeJump, with_epj, true, nullptr)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_PrototypeJump, without_epj, false, nullptr)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_PrototypeJump, with_epj_adams, true, "adams")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_PrototypeJump, without_epj_adams, false, "adams")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_PrototypeJump, with_epj_dopri5, true, "dopri5")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_PrototypeJump, without_epj_dopri5, false, "dopri5")->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_LoadModel)->Unit(benchmark::kMicrosecond);
 BENCHMARK_MAIN();
 

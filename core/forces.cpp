@@ -67,6 +67,10 @@ double epj_phi(const Model& m, const Eigen::VectorXd& q) {
   return m.has_epj() ? m.epj.phi0 + epj_opening(m, q) : std::numeric_limits<double>::quiet_NaN();
 }
 
+double epj_phi_rate(const Model& m, const Eigen::VectorXd& v) {
+  return m.epj.sense * (v[3 * m.epj.module + 2] - v[3 * m.epj.body + 2]);
+}
+
 double applied_forces(const Model& m, const Eigen::VectorXd& q, const Eigen::VectorXd& v, Eigen::VectorXd& f) {
   return applied_forces(m, Rotations(q), q, v, f);
 }

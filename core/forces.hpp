@@ -40,5 +40,7 @@ double epj_c_outside_module(const Model& model);
 
 // The EPJ angle phi (rad) between OD and OC, counter-clockwise from OD.
 double epj_phi(const Model& model, const Eigen::VectorXd& q);
+// Its rate (rad/s): positive while the EPJ opens.
+double epj_phi_rate(const Model& model, const Eigen::VectorXd& v);
 
 }  // namespace jumpsim

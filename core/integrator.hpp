@@ -1,7 +1,9 @@
-// The CVODE objects a Workspace keeps from run to run (created once, re-initialised per phase).
+// The integrator a Workspace keeps from run to run (created once, re-initialised per phase):
+// CVODE (adams, bdf) or the explicit Dormand-Prince 5(4) (dopri5).
 #pragma once
 
 #include "events.hpp"
+#include "explicit_rk.hpp"
 
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
@@ -28,7 +30,7 @@ namespace jumpsim {
 struct Integrator {
   SUNContext ctx = nullptr;
   void* mem = nullptr;
-  N_Vector y = nullptr, atol = nullptr;
+  N_Vector y = nullptr, atol = nullptr;  // the state and the tolerances, under every method
   N_Vector interpolated = nullptr;  // the solution between step ends (trajectory samples)
   SUNNonlinearSolver nls = nullptr;
   bool initialized = false;
@@ -50,7 +52,8 @@ struct Integrator {
   };
   StepEnd step_start, step_end;
   int n = 0;
-  bool bdf = false;
+  IntegrationMethod method = IntegrationMethod::adams;
+  DormandPrince rk;  // dopri5 only; mem is null then
   double proj_tol = 1e-12;
   double rtol = 0;  // with the run's tolerance scale; the absolute tolerances are in atol
   struct Workspace* ws = nullptr;

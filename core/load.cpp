@@ -727,10 +727,11 @@ class ModelBuilder {
     if (!j) return;
     ObjectReader r(*j, root, "solver");
     SolverSettings& s = model_.solver;
-    const std::string method = r.string("method", "adams");
+    const std::string method = r.string("method", "dopri5");
     if (method == "adams") s.method = IntegrationMethod::adams;
     else if (method == "bdf") s.method = IntegrationMethod::bdf;
-    else r.fail("method", "unknown integration method '" + method + "' (known: adams, bdf)");
+    else if (method == "dopri5") s.method = IntegrationMethod::dopri5;
+    else r.fail("method", "unknown integration method '" + method + "' (known: dopri5, adams, bdf)");
     s.rtol = r.positive("rtol", s.rtol);
     s.atol_position = r.positive("atol_position", s.atol_position);
     s.atol_velocity = r.positive("atol_velocity", s.atol_velocity);

@@ -130,14 +130,17 @@ struct Epj {
   Vec2 module_joint_point() const { return has_module_origin ? Vec2(joint_point() - module_origin) : Vec2(Vec2::Zero()); }
 };
 
-// adams: CVODE's variable-order (up to 12) Adams-Moulton, the default; the equations are not
-//        stiff and its high order makes it the most accurate per step.
+// dopri5: the explicit Dormand-Prince 5(4) with its continuous extension (explicit_rk.hpp),
+//        the events located on the interpolant; the default. The equations are not stiff, and
+//        its steps cost no solver overhead beyond the right-hand sides (see docs/performance.md).
+// adams: CVODE's variable-order (up to 12) Adams-Moulton; the most accurate per right-hand
+//        side, and the reference the tests compare against.
 // bdf:   CVODE's BDF with projection onto the constraint manifold after every step, for
 //        models made stiff by very stiff springs or dampers.
-enum class IntegrationMethod { adams, bdf };
+enum class IntegrationMethod { dopri5, adams, bdf };
 
 struct SolverSettings {
-  IntegrationMethod method = IntegrationMethod::adams;
+  IntegrationMethod method = IntegrationMethod::dopri5;
   // The accuracy that matters is absolute: a position error of 1e-10 m means the same on a
   // 5 cm leg in stance as on a body 1 m down the flight, and an angle of 2 rad is no reason to
   // resolve it 20 times more coarsely than one of 0.1 rad. So the error is controlled by the

@@ -4,6 +4,7 @@
 #include "integrator.hpp"
 #include "events.hpp"
 #include "flight.hpp"
+#include "illinois.hpp"
 #include "forces.hpp"
 #include "kinematics.hpp"
 #include "vector_ops.hpp"
@@ -47,20 +48,24 @@ void load_state(Workspace& ws, const double* y) {
   ws.v = Eigen::Map<const Eigen::VectorXd>(y + ws.n, ws.n);
 }
 
-int rhs(realtype t, N_Vector y, N_Vector ydot, void* user) {
+// The right-hand side under every method: y = (q, v, dissipated energy).
+int evaluate_rhs(double t, const double* y, double* out, void* user) {
   Workspace& ws = workspace_of(user);
-  load_state(ws, N_VGetArrayPointer(y));
+  load_state(ws, y);
   if (!solve_dynamics(ws, ws.q, ws.v)) {
     ws.step_lambda_time = std::numeric_limits<double>::quiet_NaN();
-    return 1;  // recoverable: CVODE retries with a smaller step
+    return 1;  // recoverable: the integrator retries with a smaller step
   }
   ws.step_lambda = ws.lambda;
   ws.step_lambda_time = t;
-  double* out = N_VGetArrayPointer(ydot);
   Eigen::Map<Eigen::VectorXd>(out, ws.n) = ws.v;
   Eigen::Map<Eigen::VectorXd>(out + ws.n, ws.n) = ws.a;
   out[2 * ws.n] = ws.dissipation;
   return 0;
+}
+
+int rhs(realtype t, N_Vector y, N_Vector ydot, void* user) {
+  return evaluate_rhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot), user);
 }
 
 // Whether every guard computed from forces is clear of zero, with the same sign, at both ends
@@ -73,12 +78,15 @@ bool forces_clear_over_step(const Integrator& I, const Workspace& ws, double t) 
   return true;
 }
 
-int root_fn(realtype t, N_Vector y, realtype* g, void* user) {
+// The root functions under every method.
+int evaluate_roots(double t, const double* y, double* g, void* user) {
   Integrator& I = *static_cast<Integrator*>(user);
   Workspace& ws = *I.ws;
-  load_state(ws, N_VGetArrayPointer(y));
+  load_state(ws, y);
   // CVODE evaluates the guards at a step's end right after that step's last right-hand side,
   // and at the start of a phase (then exactly: no right-hand side has been evaluated).
+  // Dormand-Prince evaluates them at a step's end right after the step's last stage, which is
+  // the right-hand side at the step's end itself (first same as last): its forces are exact.
   const bool step_end = t == ws.step_lambda_time || std::isnan(I.step_end.t);
   // Inside a step, CVODE's root search (Illinois) locates a guard that changed sign over the
   // step and reads only the signs of the others. A force guard clear of zero with the same
@@ -100,6 +108,8 @@ int root_fn(realtype t, N_Vector y, realtype* g, void* user) {
   I.guards_time = t;  // for the arming at the step's end
   return 0;
 }
+
+int root_fn(realtype t, N_Vector y, realtype* g, void* user) { return evaluate_roots(t, N_VGetArrayPointer(y), g, user); }
 
 int project_fn(realtype, N_Vector ycur, N_Vector corr, realtype, N_Vector err, void* user) {
   Workspace& ws = workspace_of(user);
@@ -141,19 +151,27 @@ void keep_error(int, const char* module, const char* function, char* msg, void* 
 void restart(Integrator& I, Workspace& ws, double t) {
   ws.step_lambda_time = I.guards_time = std::numeric_limits<double>::quiet_NaN();
   I.step_start.t = I.step_end.t = std::numeric_limits<double>::quiet_NaN();
-  check(CVodeReInit(I.mem, t, I.y), "CVodeReInit");
+  if (I.mem) check(CVodeReInit(I.mem, t, I.y), "CVodeReInit");
+  else I.rk.reinit(t, N_VGetArrayPointer(I.y));
 }
 
 // CVODE reallocates its root arrays and forgets the directions only when the number of
 // root functions changes.
 void set_root_functions(Integrator& I, int count) {
+  if (!I.mem) {
+    I.rk.set_root_count(count);
+    I.root_functions = count;
+    return;
+  }
   if (count == I.root_functions) return;
   check(CVodeRootInit(I.mem, count, root_fn), "CVodeRootInit");
   if (count > 0) check(CVodeSetRootDirection(I.mem, I.directions.data()), "CVodeSetRootDirection");
   I.root_functions = count;
 }
 
-// One-time CVODE set-up for this workspace's model (the sizes never change).
+void allocate_guards(Integrator& I, const GuardTable& gt);
+
+// One-time set-up of the integrator for this workspace's model (the sizes never change).
 void create_integrator(Workspace& ws, const Model& m) {
   auto integ = std::make_unique<Integrator>();
   Integrator& I = *integ;
@@ -167,8 +185,16 @@ void create_integrator(Workspace& ws, const Model& m) {
   use_fast_vector_ops(I.y);  // before CVodeInit and the nonlinear solver clone it
   use_fast_vector_ops(I.atol);
   N_VConst(0.0, I.y);
-  const bool bdf = m.solver.method == IntegrationMethod::bdf;
-  I.bdf = bdf;
+  I.method = m.solver.method;
+  const GuardTable gt = guard_table(m);
+  allocate_guards(I, gt);
+  if (I.method == IntegrationMethod::dopri5) {
+    I.rk.resize(I.n, 2 * gt.count);
+    I.rk.set_functions(evaluate_rhs, evaluate_roots, &I);
+    ws.integrator = std::move(integ);
+    return;
+  }
+  const bool bdf = I.method == IntegrationMethod::bdf;
   I.mem = CVodeCreate(bdf ? CV_BDF : CV_ADAMS, I.ctx);
   if (!I.mem) throw std::runtime_error("CVodeCreate failed");
   check(CVodeInit(I.mem, rhs, 0.0, I.y), "CVodeInit");
@@ -178,9 +204,14 @@ void create_integrator(Workspace& ws, const Model& m) {
   if (!I.nls) throw std::runtime_error("SUNNonlinSol_FixedPoint failed");
   check(CVodeSetNonlinearSolver(I.mem, I.nls), "CVodeSetNonlinearSolver");
   if (bdf) check(CVodeSetProjFn(I.mem, project_fn), "CVodeSetProjFn");
+  check(CVodeSetNoInactiveRootWarn(I.mem), "CVodeSetNoInactiveRootWarn");
+  ws.integrator = std::move(integ);
+}
+
+// The guards' buffers, under every method.
+void allocate_guards(Integrator& I, const GuardTable& gt) {
   // Every guard its own slot, each with a closest-approach slot, is more than a phase can have
-  // (list_root_slots); each phase gives CVODE its own (integrate_phase).
-  const GuardTable gt = guard_table(m);
+  // (list_root_slots); each phase gives the integrator its own (integrate_phase).
   I.roots.assign(2 * gt.count, 0);
   I.directions.assign(2 * gt.count, -1);
   I.fired.assign(gt.count, 0);
@@ -192,15 +223,13 @@ void create_integrator(Workspace& ws, const Model& m) {
   I.slots.forces.reserve(gt.count);
   I.step_start.guards.assign(gt.count, 0.0);
   I.step_end.guards.assign(gt.count, 0.0);
-  check(CVodeSetNoInactiveRootWarn(I.mem), "CVodeSetNoInactiveRootWarn");
-  ws.integrator = std::move(integ);
 }
 
 }  // namespace
 
 bool integrator_fits(const Integrator& I, const Model& m) {
   return I.n == 2 * m.dof_coordinates() + 1 && static_cast<int>(I.guards.size()) == guard_table(m).count &&
-         I.bdf == (m.solver.method == IntegrationMethod::bdf);
+         I.method == m.solver.method;
 }
 
 namespace {
@@ -218,11 +247,76 @@ void configure(Integrator& I, const Model& m, double scale) {
   I.rtol = s.rtol * scale;
   if (!(I.rtol >= 0 && N_VMin(I.atol) > 0))
     throw std::logic_error("configure: rtol must be >= 0 and atol > 0 (the model and the tolerance scale are validated)");
+  if (!I.mem) {
+    I.rk.set_tolerances(I.rtol, a, s.max_step);
+    return;
+  }
   check(CVodeWFtolerances(I.mem, error_weights_fn), "CVodeWFtolerances");
   check(CVodeSetMaxNumSteps(I.mem, s.max_steps), "CVodeSetMaxNumSteps");
   check(CVodeSetMaxStep(I.mem, s.max_step), "CVodeSetMaxStep");
   check(CVodeSetStopTime(I.mem, s.t_max), "CVodeSetStopTime");
   check(CVodeSetNonlinConvCoef(I.mem, s.nonlinear_convergence_coefficient), "CVodeSetNonlinConvCoef");
+}
+
+enum class Advance { step, root, stop, failure };
+
+// One step of the phase's integrator, or up to the earliest root inside it (I.roots then
+// says which root functions fired); failure gets the integrator's reason.
+Advance advance(Integrator& I, double t_max, double& t_reached, std::string& failure) {
+  if (!I.mem) {
+    switch (I.rk.advance(t_max, t_reached, N_VGetArrayPointer(I.y))) {
+      case RkFlag::step: return Advance::step;
+      case RkFlag::stop: return Advance::stop;
+      case RkFlag::root:
+        std::copy(I.rk.roots(), I.rk.roots() + I.root_functions, I.roots.begin());
+        return Advance::root;
+      case RkFlag::failure:
+        t_reached = I.rk.step_end();
+        failure = "dopri5: " + I.rk.message();
+        return Advance::failure;
+    }
+  }
+  const int flag = CVode(I.mem, t_max, I.y, &t_reached, CV_ONE_STEP);
+  if (flag < 0) {
+    failure = "CVode: " + flag_name(flag) + " at t = " + format_number(t_reached) +
+              (I.last_error.empty() ? "" : " (" + I.last_error + ")");
+    I.last_error.clear();
+    return Advance::failure;
+  }
+  if (flag == CV_ROOT_RETURN) {
+    check(CVodeGetRootInfo(I.mem, I.roots.data()), "CVodeGetRootInfo");
+    return Advance::root;
+  }
+  return flag == CV_TSTOP_RETURN ? Advance::stop : Advance::step;
+}
+
+// Steps and right-hand sides since the phase's restart.
+struct Work {
+  long steps = 0, rhs_evaluations = 0;
+};
+Work work_of(const Integrator& I) {
+  Work w;
+  if (!I.mem) return {I.rk.steps(), I.rk.rhs_evaluations()};
+  check(CVodeGetNumSteps(I.mem, &w.steps), "CVodeGetNumSteps");
+  check(CVodeGetNumRhsEvals(I.mem, &w.rhs_evaluations), "CVodeGetNumRhsEvals");
+  return w;
+}
+
+// The state at t inside the integrator's last step.
+void interpolate(Integrator& I, double t, N_Vector out) {
+  if (!I.mem) I.rk.interpolate(t, N_VGetArrayPointer(out));
+  else check(CVodeGetDky(I.mem, t, 0, out), "CVodeGetDky");
+}
+
+// The end of the integrator's last step and its length.
+void last_step_of(Integrator& I, double& t_end, double& h) {
+  if (!I.mem) {
+    t_end = I.rk.step_end();
+    h = I.rk.last_step();
+    return;
+  }
+  check(CVodeGetCurrentTime(I.mem, &t_end), "CVodeGetCurrentTime");
+  check(CVodeGetLastStep(I.mem, &h), "CVodeGetLastStep");
 }
 
 // The switch's own stop at phi0 (at_stop) or a joint stop on the EPJ's joint holding the
@@ -256,7 +350,8 @@ class Run {
  private:
   void sample(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v, bool rigid);
   void track_height(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v);
-  void track_opening(double t, const Eigen::VectorXd& q);
+  void track_opening(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v, bool within_step);
+  void record_opening(double t, double opening);
   void record_takeoff(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v);
   void after_reset(double t, Eigen::VectorXd& q, Eigen::VectorXd& v, bool impact);
   void sample_until(double t_end, bool inclusive);
@@ -275,7 +370,9 @@ class Run {
   double e0_ = 0, com_y0_ = 0, com_x0_ = 0, pitch0_ = 0, max_com_y_ = -1e300;
   double next_sample_ = 0;
   long total_steps_ = 0;  // integrator steps of the whole run (SolverSettings::max_total_steps)
-  Eigen::VectorXd q_sample_, v_sample_;  // interpolated states for the trajectory
+  Eigen::VectorXd q_sample_, v_sample_;  // interpolated states (the trajectory, the widest opening)
+  bool opening_rising_ = false;           // the EPJ opening where it was last tracked
+  double opening_tracked_at_ = 0;
 };
 
 void Run::sample(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v, bool is_rigid) {
@@ -309,9 +406,42 @@ void Run::track_height(double t, const Eigen::VectorXd& q, const Eigen::VectorXd
   }
 }
 
-void Run::track_opening(double t, const Eigen::VectorXd& q) {
-  if (ws_.mode.epj != EpjState::open) return;
-  const double opening = epj_phi(m_, q) - m_.epj.phi0;
+// The widest opening is where phi's rate falls through zero. When it does inside the
+// integrator's last step (positive where the opening was last tracked, at or below zero at t,
+// within_step), the maximum is located on the interpolant, so that it does not depend on
+// where the steps end.
+void Run::track_opening(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v, bool within_step) {
+  if (ws_.mode.epj != EpjState::open) {
+    opening_rising_ = false;
+    return;
+  }
+  const double rate = epj_phi_rate(m_, v);
+  if (within_step && opening_rising_ && rate <= 0) {
+    Integrator& I = *ws_.integrator;
+    double t_step_end = 0, h = 0;
+    last_step_of(I, t_step_end, h);
+    const double lo = std::max(opening_tracked_at_, t_step_end - h);
+    const double* y = N_VGetArrayPointer(I.interpolated);
+    const auto rate_at = [&](double tau) {
+      interpolate(I, tau, I.interpolated);
+      v_sample_ = Eigen::Map<const Eigen::VectorXd>(y + ws_.n, ws_.n);
+      return epj_phi_rate(m_, v_sample_);
+    };
+    const double tolerance = 100 * std::numeric_limits<double>::epsilon() * std::max(std::abs(t), std::abs(h));
+    const double rate_lo = rate_at(lo);
+    if (rate_lo > 0 && lo < t) {
+      const double widest = illinois(rate_at, lo, rate_lo, t, rate, tolerance);
+      interpolate(I, widest, I.interpolated);
+      q_sample_ = Eigen::Map<const Eigen::VectorXd>(y, ws_.n);
+      record_opening(widest, epj_phi(m_, q_sample_) - m_.epj.phi0);
+    }
+  }
+  opening_rising_ = rate > 0;
+  opening_tracked_at_ = t;
+  record_opening(t, epj_phi(m_, q) - m_.epj.phi0);
+}
+
+void Run::record_opening(double t, double opening) {
   if (!(opening <= r_.epj_max_opening)) {  // NaN before the first
     r_.epj_max_opening = opening;
     r_.t_epj_max_opening = t;
@@ -328,7 +458,7 @@ void Run::record_takeoff(double t, const Eigen::VectorXd& q, const Eigen::Vector
   r_.omega_takeoff_leg = v[3 * m_.outputs.leg + 2];
   r_.angular_momentum_takeoff = momentum(m_, q, v).angular;
   if (ws_.mode.epj == EpjState::open)
-    r_.epj_rate_takeoff = m_.epj.sense * (v[3 * m_.epj.module + 2] - v[3 * m_.epj.body + 2]);
+    r_.epj_rate_takeoff = epj_phi_rate(m_, v);
   r_.energy_kinetic_takeoff = energy(m_, q, v).kinetic;
 }
 
@@ -342,7 +472,7 @@ void Run::after_reset(double t, Eigen::VectorXd& q, Eigen::VectorXd& v, bool imp
   rearm_guards(ws_, h_, q);
   if (!h_.airborne && !ws_.mode.on_ground()) record_takeoff(t, q, v);
   track_height(t, q, v);
-  track_opening(t, q);
+  track_opening(t, q, v, false);
   if (opt_.trajectory) sample(t, q, v, h_.airborne && rigid(q));
 }
 
@@ -363,30 +493,33 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
   I.hybrid = &h_;
   I.exact_force_guards = opt_.exact_force_guards;
   const double t_max = m_.solver.t_max;
-  // Adams leaves the constraints to drift between events; a long integrated flight (the EPJ
+  // Adams and Dormand-Prince leave the constraints to drift between events; a long integrated flight (the EPJ
   // still open, no relock before landing) would drift past the 1e-9 m the results promise.
   // So such a phase checks the drift at the first step's end past every kDriftCheck seconds
   // and, once it passes kDriftLimit, is projected back onto the manifold and restarted there.
   // Stance phases end within tens of ms at a few 1e-10 m; BDF projects after every step.
   constexpr double kDriftCheck = 2e-3, kDriftLimit = 3e-10;  // s, m
-  const bool watch_drift = m_.solver.method == IntegrationMethod::adams && h_.airborne;
+  const bool watch_drift = m_.solver.method != IntegrationMethod::bdf && h_.airborne;
   double next_drift_check = t + kDriftCheck;
   // One step at a time (CV_ONE_STEP): at every step's end the disarmed guards are armed, the
   // trajectory is sampled up to it (interpolated, as CV_NORMAL would) and the drift checked.
   long phase_steps = 0;
+  // The work of the phase's integration so far, into the result (before a restart zeroes it).
+  const auto account = [&] {
+    const Work w = work_of(I);
+    r_.steps += w.steps;
+    r_.rhs_evaluations += w.rhs_evaluations;
+  };
+  std::string failure;
   for (;;) {
     double t_reached = t;
-    const int flag = CVode(I.mem, t_max, I.y, &t_reached, CV_ONE_STEP);
-    long steps = 0, nfe = 0;
-    CVodeGetNumSteps(I.mem, &steps);
-    // Each CV_ONE_STEP call is one step (or a root inside it): the step limits count them here,
-    // since CVODE's own (CVodeSetMaxNumSteps) only applies within one call.
+    const Advance flag = advance(I, t_max, t_reached, failure);
+    // Each call is one step (or a root inside it): the step limits count them here, since
+    // CVODE's own (CVodeSetMaxNumSteps) only applies within one call.
     ++phase_steps;
     ++total_steps_;
-    if (flag >= 0 && (phase_steps > m_.solver.max_steps || total_steps_ > m_.solver.max_total_steps)) {
-      CVodeGetNumRhsEvals(I.mem, &nfe);
-      r_.steps += steps;
-      r_.rhs_evaluations += nfe;
+    if (flag != Advance::failure && (phase_steps > m_.solver.max_steps || total_steps_ > m_.solver.max_total_steps)) {
+      account();
       h_.terminal = true;
       h_.status = Status::timeout;
       h_.message = phase_steps > m_.solver.max_steps
@@ -399,29 +532,25 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
       r_.energy_dissipated = y[2 * ws_.n];
       return false;
     }
-    if (flag < 0) {
+    if (flag == Advance::failure) {
       h_.terminal = true;
       h_.status = Status::solver_failure;
-      h_.message = "CVode: " + flag_name(flag) + " at t = " + format_number(t_reached) +
-                   (I.last_error.empty() ? "" : " (" + I.last_error + ")");
-      I.last_error.clear();
-      r_.steps += steps;
+      h_.message = failure;
+      r_.steps += work_of(I).steps;
       return false;
     }
-    if (flag == CV_ROOT_RETURN) {
-      check(CVodeGetRootInfo(I.mem, I.roots.data()), "CVodeGetRootInfo");
+    if (flag == Advance::root) {
       if (!resolve_closest_approach(t, t_reached)) {
         // A near miss: nothing happens, but CVODE must start afresh from the minimum. Carried
         // on instead, it checks the root functions at the root and just past it, and one that
         // is zero at both (the rate of a distance that a reset has just released, zero to
         // rounding, whose spurious minimum this was) makes it fail (CV_ILL_INPUT).
-        sample_until(t_reached, false);  // CVODE's interpolant is gone after the restart
-        CVodeGetNumRhsEvals(I.mem, &nfe);
-        r_.steps += steps;
-        r_.rhs_evaluations += nfe;
+        sample_until(t_reached, false);  // the interpolant is gone after the restart
+        account();
         t = t_reached;
         q = Eigen::Map<const Eigen::VectorXd>(y, ws_.n);
         v = Eigen::Map<const Eigen::VectorXd>(y + ws_.n, ws_.n);
+        track_opening(t, q, v, true);
         restart(I, ws_, t);
         continue;
       }
@@ -431,8 +560,7 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
     q = Eigen::Map<const Eigen::VectorXd>(y, ws_.n);
     v = Eigen::Map<const Eigen::VectorXd>(y + ws_.n, ws_.n);
     r_.energy_dissipated = y[2 * ws_.n];
-    if (flag == CV_ROOT_RETURN) {
-      CVodeGetNumRhsEvals(I.mem, &nfe);
+    if (flag == Advance::root) {
       const GuardTable gt = guard_table(m_);
       bool grouped = false;
       for (int s = 0; s < I.slots.count(); ++s) grouped |= I.roots[s] != 0 && I.slots.grouped(s);
@@ -455,7 +583,7 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
       r_.max_constraint_residual = std::max(r_.max_constraint_residual, project_positions(ws_, q, 0.0, 0));
       project_positions(ws_, q, I.proj_tol);
       project_velocities(ws_, q, v);
-      track_opening(t, q);
+      track_opening(t, q, v, true);
       if (opt_.trajectory) sample(t, q, v, false);
       bool impact = false;
       for (int g = 0; g < gt.count && !h_.terminal; ++g) {
@@ -463,17 +591,16 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
         impact |= apply_reset(ws_, h_, g, t, q, v, r_);
         if (is_observer(ws_, g)) track_height(t, q, v);
       }
-      r_.steps += steps;
-      r_.rhs_evaluations += nfe;
+      account();
       if (h_.terminal) return false;
       after_reset(t, q, v, impact);
       return !h_.terminal;
     }
-    // CV_SUCCESS or CV_TSTOP_RETURN: the end of a step.
-    // CVODE's root check at the step's end evaluated the guards at (t, q, v).
+    // The end of a step (at t_max or not). The integrator's root check at the step's end
+    // evaluated the guards at (t, q, v).
     if (I.guards_time != t) evaluate_guards(ws_, h_, t, q, v, I.guards.data());
     arm_risen_guards(h_, I.guards.data());
-    track_opening(t, q);
+    track_opening(t, q, v, true);
     sample_until(t, true);
     if (watch_drift && t >= next_drift_check && t < t_max) {
       next_drift_check = t + kDriftCheck;
@@ -482,19 +609,15 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
         r_.max_constraint_residual = std::max(r_.max_constraint_residual, drift);
         project_positions(ws_, q, I.proj_tol);
         project_velocities(ws_, q, v);
-        CVodeGetNumRhsEvals(I.mem, &nfe);
-        r_.steps += steps;
-        r_.rhs_evaluations += nfe;
+        account();
         Eigen::Map<Eigen::VectorXd>(y, ws_.n) = q;
         Eigen::Map<Eigen::VectorXd>(y + ws_.n, ws_.n) = v;
         restart(I, ws_, t);
       }
       continue;
     }
-    if (flag == CV_TSTOP_RETURN || t >= t_max) {
-      CVodeGetNumRhsEvals(I.mem, &nfe);
-      r_.steps += steps;
-      r_.rhs_evaluations += nfe;
+    if (flag == Advance::stop || t >= t_max) {
+      account();
       h_.terminal = true;
       h_.status = h_.airborne ? Status::timeout : Status::no_takeoff;
       h_.message = h_.airborne ? "still in the air at t_max = " + format_number(t_max) + " s"
@@ -508,7 +631,7 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
 // leaves the state at t in I.y.
 double Run::watched_distance(int slot, double t) {
   Integrator& I = *ws_.integrator;
-  check(CVodeGetDky(I.mem, t, 0, I.y), "CVodeGetDky");
+  interpolate(I, t, I.y);
   const double* y = N_VGetArrayPointer(I.y);
   ws_.q = Eigen::Map<const Eigen::VectorXd>(y, ws_.n);
   ws_.v = Eigen::Map<const Eigen::VectorXd>(y + ws_.n, ws_.n);
@@ -533,8 +656,7 @@ bool Run::resolve_closest_approach(double t_before, double& t_root) {
   bool guard_fired = false;
   for (int s = 0; s < guard_slots; ++s) guard_fired |= I.roots[s] != 0;
   double t_step_end = 0, h_last = 0;
-  check(CVodeGetCurrentTime(I.mem, &t_step_end), "CVodeGetCurrentTime");
-  check(CVodeGetLastStep(I.mem, &h_last), "CVodeGetLastStep");
+  last_step_of(I, t_step_end, h_last);
   const double t_start = std::max(t_before, t_step_end - h_last);
   const double tolerance = 100 * std::numeric_limits<double>::epsilon() * std::max(std::abs(t_root), std::abs(h_last));
   int crossed = -1;
@@ -544,29 +666,15 @@ bool Run::resolve_closest_approach(double t_before, double& t_root) {
     const int slot = I.slots.approach[i];
     double g_hi = watched_distance(slot, t_root);
     if (g_hi > 0) continue;
-    // Illinois on [lo, hi]: positive at lo, at or below zero at hi.
-    double lo = t_start, hi = t_root, g_lo = watched_distance(slot, lo);
-    if (!(g_lo > 0)) hi = lo;  // not expected: the guard slot would have seen the sign change
-    int side = 0;
-    while (hi - lo > tolerance && g_lo > 0) {
-      double t_mid = hi - g_hi * (hi - lo) / (g_hi - g_lo);
-      if (!(t_mid > lo && t_mid < hi)) t_mid = 0.5 * (lo + hi);
-      const double g_mid = watched_distance(slot, t_mid);
-      if (g_mid > 0) {
-        lo = t_mid, g_lo = g_mid;
-        if (side == -1) g_hi *= 0.5;
-        side = -1;
-      } else {
-        hi = t_mid, g_hi = g_mid;
-        if (side == +1) g_lo *= 0.5;
-        side = +1;
-      }
-    }
+    const double lo = t_start, g_lo = watched_distance(slot, lo);
+    // Not expected: the guard slot would have seen the sign change.
+    const double hi = g_lo > 0 ? illinois([&](double t) { return watched_distance(slot, t); }, lo, g_lo, t_root, g_hi, tolerance)
+                               : lo;
     if (crossed < 0 || hi < t_crossing) crossed = slot, t_crossing = hi;
   }
   if (crossed < 0) {
     if (guard_fired) {
-      check(CVodeGetDky(I.mem, t_root, 0, I.y), "CVodeGetDky");  // the root state again
+      interpolate(I, t_root, I.y);  // the root state again
       for (int s = guard_slots; s < I.slots.count(); ++s) I.roots[s] = 0;
     }
     return guard_fired;
@@ -585,7 +693,7 @@ void Run::sample_until(double t_end, bool inclusive) {
   Integrator& I = *ws_.integrator;
   const double* y = N_VGetArrayPointer(I.interpolated);
   for (; inclusive ? next_sample_ <= t_end : next_sample_ < t_end; next_sample_ += m_.outputs.trajectory_step) {
-    check(CVodeGetDky(I.mem, next_sample_, 0, I.interpolated), "CVodeGetDky");
+    interpolate(I, next_sample_, I.interpolated);
     q_sample_ = Eigen::Map<const Eigen::VectorXd>(y, ws_.n);
     v_sample_ = Eigen::Map<const Eigen::VectorXd>(y + ws_.n, ws_.n);
     sample(next_sample_, q_sample_, v_sample_, false);

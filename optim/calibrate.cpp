@@ -176,9 +176,12 @@ json identifiability_json(const SearchSpec& s, const LeastSquaresSpec& ls, const
   for (std::size_t i = 0; i < id.determined.size(); ++i) {
     const Parameter& p = s.parameters[i];
     const double x = best.x[i];
+    // At a bound to a millionth of the range: a fit whose optimum lies on the bound approaches
+    // it to the solver's tolerance, not always onto it.
+    const double margin = 1e-6 * (p.hi - p.lo);
     json at_bound = nullptr;
-    if (x <= p.lo) at_bound = "lo";
-    else if (x >= p.hi) at_bound = "hi";
+    if (x <= p.lo + margin) at_bound = "lo";
+    else if (x >= p.hi - margin) at_bound = "hi";
     params.push_back({{"name", p.name}, {"determined", id.determined[i]}, {"verdict", determined_verdict(id.determined[i])},
                       {"at_bound", at_bound}});
   }

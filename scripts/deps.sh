@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian packages jumpsim builds and runs with (only those missing).
 set -euo pipefail
-packages=(build-essential cmake pkg-config libeigen3-dev libsundials-dev nlohmann-json3-dev libcli11-dev
+packages=(build-essential cmake pkg-config libeigen3-dev libsundials-dev libboost-dev nlohmann-json3-dev libcli11-dev
           libgtest-dev libbenchmark-dev libnlopt-cxx-dev libceres-dev python3-matplotlib python3-pil python3-jsonschema
           clang libclang-rt-14-dev libomp-14-dev)
 missing=()

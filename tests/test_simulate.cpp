@@ -1140,7 +1140,7 @@ TEST(Simulate, WritingTheTrajectoryChangesNothing) {
 }
 
 TEST(Simulate, TheStepLimitsEndARunAsATimeout) {
-  // max_steps counts the steps of one phase (each CV_ONE_STEP call is one), max_total_steps
+  // max_steps counts the steps of one phase (each step the integrator returns is one), max_total_steps
   // those of the run: either ends it as a timeout, with a message naming the limit.
   const Result one = simulate(model_from(test::with(test::prototype_document(), "/solver/max_steps", 1)));
   EXPECT_EQ(one.status, Status::timeout);
@@ -1153,9 +1153,15 @@ TEST(Simulate, TheStepLimitsEndARunAsATimeout) {
   EXPECT_NE(total.message.find("solver.max_total_steps"), std::string::npos) << total.message;
   // A geometry that makes CVODE creep (an OD of 1e12 m: steps of ~1e-19 s) ends at the limit
   // instead of running for ever.
-  const Result creep = simulate(model_from(test::with(test::compression_prototype_document(), "/epj/l_od", 1e12)));
+  const json creeping = test::with(test::compression_prototype_document(), "/epj/l_od", 1e12);
+  const Result creep = simulate(model_from(test::with(creeping, "/solver/method", "adams")));
   EXPECT_EQ(creep.status, Status::timeout);
   EXPECT_LE(creep.steps, 200000 + plain.steps);  // the limit in the creeping phase, the phases before it
+  // Dormand-Prince does not creep: its step falls to rounding at once and the run fails, saying so.
+  const Result stalled = simulate(model_from(test::with(creeping, "/solver/method", "dopri5")));
+  EXPECT_EQ(stalled.status, Status::solver_failure);
+  EXPECT_NE(stalled.message.find("dopri5: no step size meets the tolerances at t = "), std::string::npos) << stalled.message;
+  EXPECT_LE(stalled.steps, plain.steps);
   // The limits are read and checked like every solver key.
   EXPECT_THROW(model_from(test::with(test::prototype_document(), "/solver/max_total_steps", 2.5)), InputError);
   EXPECT_THROW(model_from(test::with(test::prototype_document(), "/solver/max_total_steps", 0)), InputError);
