@@ -20,6 +20,7 @@
 #include <cmath>
 #include <functional>
 #include <map>
+#include <tuple>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
@@ -598,17 +599,24 @@ struct PrototypeRun {
   RunOutput out;
 };
 
-const PrototypeRun& prototype_run(const std::string& name, double tolerance_scale = 1.0) {
-  static std::map<std::pair<std::string, double>, PrototypeRun> cache;
-  const auto key = std::make_pair(name, tolerance_scale);
+// A variant under one integration method: every test of the suite runs under each.
+struct PrototypeCase {
+  std::string variant, method;
+  std::string name() const { return variant + "_" + method; }
+};
+
+const PrototypeRun& prototype_run(const PrototypeCase& c, double tolerance_scale = 1.0) {
+  static std::map<std::tuple<std::string, std::string, double>, PrototypeRun> cache;
+  const auto key = std::make_tuple(c.variant, c.method, tolerance_scale);
   auto it = cache.find(key);
   if (it != cache.end()) return it->second;
   PrototypeRun pr;
   json doc = test::prototype_document();
   for (const Variant& v : variants())
-    if (v.name == name) pr.defined = v.apply(doc);
+    if (v.name == c.variant) pr.defined = v.apply(doc);
+  doc["solver"]["method"] = c.method;
   if (pr.defined) {
-    pr.model = std::make_shared<const Model>(model_from(doc, "prototype[" + name + "]"));
+    pr.model = std::make_shared<const Model>(model_from(doc, "prototype[" + c.name() + "]"));
     pr.out = run_with_trajectory(*pr.model, tolerance_scale);
   }
   return cache.emplace(key, std::move(pr)).first->second;
@@ -621,11 +629,11 @@ bool starts_with(const std::string& s, const std::string& prefix) { return s.rfi
 // old constraint set; every other row is a state the run actually continued from.
 bool pre_reset(const Trajectory& tr, std::size_t i) { return i + 1 < tr.size() && tr.t(i + 1) == tr.t(i); }
 
-class Prototype : public ::testing::TestWithParam<std::string> {
+class Prototype : public ::testing::TestWithParam<PrototypeCase> {
  protected:
   void SetUp() override {
     run_ = &prototype_run(GetParam());
-    if (!run_->defined) GTEST_SKIP() << "variant " << GetParam() << " does not apply to this prototype";
+    if (!run_->defined) GTEST_SKIP() << "variant " << GetParam().variant << " does not apply to this prototype";
   }
   const Model& model() const { return *run_->model; }
   const Result& result() const { return run_->out.result; }
@@ -971,6 +979,19 @@ TEST_P(Prototype, OmegaFinalConvergesWithTheTolerances) {
   EXPECT_LT(std::abs(a.omega_final - b.omega_final), 1e-6) << a.omega_final << " vs " << b.omega_final;
 }
 
+// The accuracy the results promise: omega_final within 1e-7 rad/s of a run at 100x tighter
+// tolerances, and of the reference, CVODE's Adams at 100x tighter tolerances, whatever the
+// method.
+TEST_P(Prototype, OmegaFinalIsWithin1e7OfTheTightReference) {
+  const Result& a = result();
+  const Result& reference = prototype_run({GetParam().variant, "adams"}, 0.01).out.result;
+  if (std::isnan(a.omega_final) && std::isnan(reference.omega_final)) GTEST_SKIP() << "no rigid flight: " << describe();
+  ASSERT_TRUE(std::isfinite(a.omega_final) && std::isfinite(reference.omega_final)) << describe();
+  RecordProperty("omega_final_error", format_number(std::abs(a.omega_final - reference.omega_final)));
+  EXPECT_LT(std::abs(a.omega_final - reference.omega_final), 1e-7) << a.omega_final << " vs " << reference.omega_final;
+  EXPECT_LT(std::abs(a.omega_final - prototype_run(GetParam(), 0.01).out.result.omega_final), 1e-7);
+}
+
 // The guards at a step's end reuse the step's own constraint forces while they are clear of
 // zero (evaluate_guards), and so do the trial times of CVODE's root search inside a step whose
 // force guards are clear of zero with the same signs at both ends (root_fn); solving for the
@@ -997,10 +1018,17 @@ TEST_P(Prototype, ReusingTheStepsForcesFindsTheEventsOfTheExactGuards) {
   EXPECT_NEAR(a.jump_distance, b.jump_distance, 1e-12);
 }
 
-INSTANTIATE_TEST_SUITE_P(Variants, Prototype,
-                         ::testing::Values("as_configured", "epj_disabled", "stiffness_x0_5", "stiffness_x1_2", "high_friction",
-                                           "opening_stop", "epj_disabled_high_friction"),
-                         [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
+std::vector<PrototypeCase> prototype_cases() {
+  std::vector<PrototypeCase> cases;
+  for (const char* method : {"dopri5", "adams"})
+    for (const char* variant : {"as_configured", "epj_disabled", "stiffness_x0_5", "stiffness_x1_2", "high_friction",
+                                "opening_stop", "epj_disabled_high_friction"})
+      cases.push_back({variant, method});
+  return cases;
+}
+
+INSTANTIATE_TEST_SUITE_P(Variants, Prototype, ::testing::ValuesIn(prototype_cases()),
+                         [](const ::testing::TestParamInfo<PrototypeCase>& info) { return info.param.name(); });
 
 
 // A spring stiff enough that the EPJ stays open until landing (epj_end open): the whole flight is
