@@ -23,7 +23,8 @@ install(TARGETS jumpsim RUNTIME DESTINATION bin)
 install(PROGRAMS ${CMAKE_SOURCE_DIR}/scripts/plot_model.py ${CMAKE_SOURCE_DIR}/scripts/plot_trajectory.py
                  ${CMAKE_SOURCE_DIR}/scripts/plot_sweep.py
         DESTINATION bin)
-install(FILES ${CMAKE_SOURCE_DIR}/scripts/jsonc.py DESTINATION bin)  # imported by plot_trajectory.py beside it
+install(FILES ${CMAKE_SOURCE_DIR}/scripts/jsonc.py ${CMAKE_SOURCE_DIR}/scripts/plotting_common.py
+        DESTINATION bin)  # imported by the plotting scripts beside them
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/configs/examples DESTINATION share/jumpsim)
 install(FILES ${CMAKE_SOURCE_DIR}/docs/schema/model.schema.json ${CMAKE_SOURCE_DIR}/docs/schema/study.schema.json
         DESTINATION share/jumpsim/schema)

@@ -32,25 +32,15 @@ import sys
 PROG = "plot_model.py"
 HERE = os.path.dirname(os.path.abspath(__file__))
 
+sys.path.insert(0, HERE)
+from plotting_common import InputError, Script  # noqa: E402  (beside this script)
 
-class InputError(Exception):
-    pass
-
-
-def fail(msg):
-    sys.stderr.write(f"{PROG}: error: {msg}\n")
-    sys.exit(2)
-
-
-try:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
-    from matplotlib.patches import Polygon
-except ImportError as e:  # pragma: no cover
-    fail(f"{e}: run with /usr/bin/python3 and install python3-matplotlib (scripts/deps.sh)")
+SCRIPT = Script(PROG)
+fail = SCRIPT.fail
+SCRIPT.need_matplotlib()
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.patches import Polygon  # noqa: E402
 
 BODY_COLORS = ["#7f7f7f", "#ff7f0e", "#1f77b4", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf"]
 
@@ -252,23 +242,17 @@ def main(argv=None):
     p.add_argument("--dpi", type=int, default=150)
     args = p.parse_args(argv)
     out = args.out or os.path.splitext(os.path.basename(args.model))[0] + "_crouch.png"
-    try:
+
+    def body():
         if not os.path.isfile(args.model):
             raise InputError(f"{args.model}: no such file")
         if os.path.exists(out) and os.path.samefile(out, args.model):
             raise InputError(f"{out}: is the model; name another file")
-        if not os.path.isdir(os.path.dirname(os.path.abspath(out))):
-            raise InputError(f"{out}: no such folder")
+        SCRIPT.check_folder(out)
         pose = pose_of(find_jumpsim(args.jumpsim), args.model, args.set)
-        fig = draw(pose, args)
-        fig.savefig(out, dpi=args.dpi, bbox_inches="tight")
-        plt.close(fig)
-    except InputError as e:
-        fail(str(e))
-    except OSError as e:
-        fail(f"{e.filename or ''}: {e.strerror or e}")
-    print(f"wrote {out}", file=sys.stderr)
-    return 0
+        SCRIPT.save(draw(pose, args), out, dpi=args.dpi, bbox_inches="tight")
+
+    return SCRIPT.run(body)
 
 
 if __name__ == "__main__":

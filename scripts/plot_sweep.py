@@ -39,33 +39,25 @@ Exit 0 on success, 2 for bad input (one line on stderr).
 """
 
 import argparse
+import copy
 import csv
 import json
 import math
 import os
 import sys
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from plotting_common import InputError, Script  # noqa: E402  (beside this script)
+
 PROG = "plot_sweep.py"
-
-
-class InputError(Exception):
-    pass
-
-
-def fail(msg):
-    sys.stderr.write(f"{PROG}: error: {msg}\n")
-    sys.exit(2)
-
-
-try:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import matplotlib.transforms as mtransforms
-    import numpy as np
-except ImportError as e:  # pragma: no cover
-    fail(f"{e}: run with /usr/bin/python3 and install python3-matplotlib (scripts/deps.sh)")
+SCRIPT = Script(PROG)
+fail, warn = SCRIPT.fail, SCRIPT.warn
+SCRIPT.need_matplotlib()
+import matplotlib.colors as mcolors  # noqa: E402
+import matplotlib.patches as mpatches  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.transforms as mtransforms  # noqa: E402
+import numpy as np  # noqa: E402
 
 # The outputs jumpsim sweep knows (sweep/outputs.cpp); used when there is no manifest.
 KNOWN_OUTPUTS = [
@@ -75,6 +67,16 @@ KNOWN_OUTPUTS = [
     "energy_drift", "max_constraint_residual", "steps", "rhs_evaluations", "no_flip",
     "epj_end", "relocked", "omega_landing_body", "angular_momentum_landing",
 ]
+
+# A categorical output's values in display order, each with its colour (the same in every
+# figure); a value not listed here follows, in a colour of its own.
+CATEGORIES = {
+    "epj_end": [("shut", "#7f7f7f"), ("relocked", "#1f77b4"), ("on_stop", "#ff7f0e"), ("open", "#d62728"),
+                ("none", "#c7c7c7")],
+}
+EXTRA_CATEGORY_COLORS = ["#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#bcbd22", "#17becf"]
+# Two discrete colours for a boolean output: false, true.
+BOOLEAN_COLORS = ["#d6604d", "#4393c3"]
 
 STATUS_MARKERS = {
     "no_takeoff": "v", "slip": "s", "timeout": "P",
@@ -92,12 +94,25 @@ class Unit:
         self.signed = signed      # a sign that matters: zero line, diverging colours
         self.boolean = boolean
         self.guides = guides      # horizontal guide lines (display units)
+        self.categories = None    # a categorical column: [(name, colour)], the value is the index
+
+    @property
+    def discrete(self):
+        """The names of a boolean's or a category's values (index = value), else None."""
+        if self.categories:
+            return [c[0] for c in self.categories]
+        return ["false", "true"] if self.boolean else None
+
+    def colors(self):
+        return [c[1] for c in self.categories] if self.categories else BOOLEAN_COLORS
 
     def text(self):
         return f"{self.label} ({self.unit})" if self.unit else self.label
 
     def fmt(self, v):
         """A value in display units, for legends and annotations."""
+        if self.categories:
+            return self.categories[int(v)][0]
         if self.boolean:
             return "true" if v else "false"
         d = v * self.scale
@@ -128,6 +143,7 @@ OUTPUT_UNITS = {
     "rhs_evaluations": Unit("Right-hand side evaluations"),
     "no_flip": Unit("Lands without flipping", 1, "", boolean=True),
     "relocked": Unit("EPJ relocked in flight", 1, "", boolean=True),
+    "epj_end": Unit("How the EPJ ended"),
     "omega_landing_body": Unit("Body angular velocity at landing", 1, "rad/s", signed=True),
     "angular_momentum_landing": Unit("Angular momentum at landing", 1, "kg m²/s", signed=True),
 }
@@ -236,12 +252,15 @@ class Sweep:
         self.message = self.raw.get("message", [""] * self.n)
         self.cols = {}
         self.boolean = set()
+        self.categories = {}
         for h in self.header:
             if h in ("status", "message"):
                 continue
             vals = [parse_value(s) for s in self.raw[h]]
             if any(v is None for v in vals):
-                continue  # not numeric
+                if h != "index":
+                    self.read_categories(h)
+                continue
             self.cols[h] = np.array(vals, dtype=float)
             texts = {s.strip().lower() for s in self.raw[h]} - {""}
             if texts and texts <= {"true", "false"}:
@@ -279,6 +298,17 @@ class Sweep:
         else:
             self.axes, self.outputs = self.infer()
 
+    def read_categories(self, h):
+        """A column of names (epj_end): each name's index in its categories, nan for none."""
+        texts = [s.strip() for s in self.raw[h]]
+        known = CATEGORIES.get(h, [])
+        seen = {t for t in texts if parse_value(t) is None}
+        extra = sorted(seen - {name for name, _ in known})
+        cats = list(known) + [(name, EXTRA_CATEGORY_COLORS[i % len(EXTRA_CATEGORY_COLORS)]) for i, name in enumerate(extra)]
+        code = {name: float(i) for i, (name, _) in enumerate(cats)}
+        self.categories[h] = cats
+        self.cols[h] = np.array([code.get(t, math.nan) for t in texts], dtype=float)
+
     def infer(self):
         try:
             lo = self.header.index("index") + 1
@@ -302,6 +332,10 @@ class Sweep:
         return sorted(set(float(x) for x in v[np.isfinite(v)]))
 
     def unit(self, name):
+        if name in self.categories:
+            u = copy.copy(OUTPUT_UNITS.get(name) or Unit(name.replace("_", " ")))
+            u.categories = self.categories[name]
+            return u
         if name in OUTPUT_UNITS and name not in self.axes:
             return OUTPUT_UNITS[name]
         if name in self.axes:
@@ -323,10 +357,6 @@ class Sweep:
 def column_list(cols, most=14):
     cols = list(cols)
     return ", ".join(cols[:most]) + (f", ... ({len(cols)} columns)" if len(cols) > most else "")
-
-
-def warn(msg):
-    sys.stderr.write(f"{PROG}: note: {msg}\n")
 
 
 # ----------------------------------------------------------------------------- selection
@@ -567,6 +597,9 @@ def plot_lines(sw, args):
             if sampled and not (sw.mode == "zip"):
                 ax.plot(xs[okm], ys[okm], linestyle="none", marker="o", markersize=3, alpha=0.6,
                         color=c, label=label if not use_cbar else None)
+            elif yu.categories:  # names have no order to draw a line through: a marker per row
+                ax.plot(xs, yline + 0.08 * (gi - (len(groups) - 1) / 2), color=c, linestyle="none", marker="o",
+                        markersize=4, zorder=3.5, label=label if not use_cbar else None)
             else:
                 marker = "o" if len(idx) <= 60 else None
                 # the first group on top, the others wider beneath: coinciding lines stay visible
@@ -613,9 +646,10 @@ def plot_lines(sw, args):
         ax.set_ylabel(yu.text())
         if n > 1:
             ax.set_title(f"({PANEL[k]})", loc="left", fontweight="bold")
-        if yu.boolean:
-            ax.set_yticks([0, 1])
-            ax.set_yticklabels(["false", "true"])
+        if yu.discrete:
+            ax.set_yticks(range(len(yu.discrete)))
+            ax.set_yticklabels(yu.discrete)
+            ax.set_ylim(-0.5, len(yu.discrete) - 0.5)
     for ax in axs[:n]:
         if ax.get_subplotspec().is_last_row() or ax is axs[n - 1]:
             ax.set_xlabel(xu.text())
@@ -634,16 +668,24 @@ def plot_lines(sw, args):
     return fig
 
 
-def add_legend(ax, counts, below=False):
+def add_legend(ax, counts, below=False, hatched=None, no_value=0, columns=4):
+    """The axes' own entries, then a marker per status without a value (counts), a hatch per
+    status drawn at its value (hatched), and the grey of ok cells without a value (no_value)."""
     handles, labels = ax.get_legend_handles_labels()
+    if no_value:
+        handles.append(mpatches.Patch(facecolor="0.85", edgecolor="none"))
+        labels.append(f"ok, no value (nan) ({no_value})")
     for st, c in sorted(counts.items()):
         m = STATUS_MARKERS.get(st, "o")
         h, = ax.plot([], [], linestyle="none", marker=m, color="0.3",
                      markerfacecolor="none" if m not in ("x", "X", "P", "*") else "0.3")
         handles.append(h)
         labels.append(f"{st} ({c})")
+    for st, c in sorted((hatched or {}).items()):
+        handles.append(mpatches.Patch(facecolor="white", edgecolor="0.35", hatch=HATCH, linewidth=0.5))
+        labels.append(f"{st}, value drawn ({c})")
     if handles and below:
-        ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(0, -0.13), ncol=min(4, len(handles)),
+        ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(0, -0.13), ncol=min(columns, len(handles)),
                   framealpha=0.85)
     elif handles:
         ax.legend(handles, labels, loc="best", framealpha=0.85)
@@ -673,7 +715,64 @@ def cell_edges(vals):
     return np.concatenate([[v[0] - (mid[0] - v[0])], mid, [v[-1] + (v[-1] - mid[-1])]])
 
 
+def present_values(ou, values):
+    """A boolean's or a category's values that occur: [(index, name, colour, count)]."""
+    fin = values[np.isfinite(values)].astype(int)
+    return [(i, name, color, int((fin == i).sum())) for i, (name, color) in enumerate(zip(ou.discrete, ou.colors()))
+            if (fin == i).any()]
+
+
+def color_scale(ou, values):
+    """How an output's values map to colours: (cmap, norm, extend, note). A boolean or a category
+    takes one colour per value that occurs (discrete_colorbar labels them). A signed output sits on a diverging scale centred on zero whose
+    limit is not set by a few values far beyond the rest (beyond Tukey's far-out fence on
+    |value|, Q3 + 3 IQR): those are clipped, the colour bar is extended on their side, and the
+    note says where the colours stop."""
+    fin = values[np.isfinite(values)]
+    if ou.discrete:
+        present = present_values(ou, values) or [(0, "", "white", 0)]
+        bounds = [present[0][0] - 0.5] + [(a[0] + b[0]) / 2 for a, b in zip(present, present[1:])] + [present[-1][0] + 0.5]
+        return mcolors.ListedColormap([p[2] for p in present]), mcolors.BoundaryNorm(bounds, len(present)), "neither", ""
+    if not fin.size:
+        return plt.get_cmap("viridis"), mcolors.Normalize(0, 1), "neither", ""
+    if ou.signed:
+        a = np.abs(fin)
+        full = float(a.max()) or 1.0
+        q1, q3 = np.percentile(a, [25, 75])
+        lim = float(q3 + 3 * (q3 - q1))
+        if ou.guides:
+            lim = max(lim, 2 * max(abs(g) for g in ou.guides))
+        if not lim > 0 or lim > full:
+            lim = full
+        low, high = bool(fin.min() < -lim), bool(fin.max() > lim)
+        extend = {(True, True): "both", (True, False): "min", (False, True): "max"}.get((low, high), "neither")
+        note = ""
+        if extend != "neither":
+            beyond = int((a > lim).sum())
+            note = f"colours stop at ±{lim:.3g} {ou.unit}".rstrip() + f" ({beyond} of {fin.size} beyond)"
+        return plt.get_cmap("RdBu_r"), mcolors.Normalize(-lim, lim), extend, note
+    lo, hi = float(fin.min()), float(fin.max())
+    if lo == hi:
+        lo, hi = lo - 0.5, hi + 0.5
+    return plt.get_cmap("viridis"), mcolors.Normalize(lo, hi), "neither", ""
+
+
+def discrete_colorbar(fig, ax, pm, ou, values):
+    """A colour bar with one block per value that occurs, named, with its count of cells."""
+    present = present_values(ou, values)
+    cb = fig.colorbar(pm, ax=ax, label=ou.text())
+    cb.set_ticks([p[0] for p in present])
+    cb.set_ticklabels([f"{p[1]} ({p[3]})" for p in present])
+    cb.ax.tick_params(length=0)
+    cb.minorticks_off()
+
+
+HATCH = "////"
+
+
 def plot_heatmap(sw, args):
+    """Every cell with a value is drawn in its colour, whatever its status; a cell whose status is
+    not ok is hatched over its colour, and one without a value is grey with its status's marker."""
     xa, ya = args.heatmap
     for a in (xa, ya):
         sw.need(a, "axis")
@@ -689,7 +788,6 @@ def plot_heatmap(sw, args):
         raise InputError(f"{sw.path}: no rows left after --where {' '.join(args.where or [])}")
     xu, yu = sw.unit(xa), sw.unit(ya)
     idx = np.nonzero(mask)[0]
-    xv, yv = sw.distinct(xa), sw.distinct(ya)
     xv = sorted(set(float(v) for v in sw.cols[xa][idx] if math.isfinite(v)))
     yv = sorted(set(float(v) for v in sw.cols[ya][idx] if math.isfinite(v)))
     grid = not sampled and len(xv) * len(yv) <= 4 * len(idx) + 4
@@ -699,29 +797,14 @@ def plot_heatmap(sw, args):
     axs = axs.ravel()
     for extra in axs[n:]:
         extra.set_visible(False)
-    counts = {}
+    counts, hatched, no_value = {}, {}, 0
     for k, (ax, o) in enumerate(zip(axs, outs)):
         ou = sw.unit(o)
         vals = sw.cols[o][idx] * ou.scale
         okm = sw.ok[idx]
-        shown = np.where(okm, vals, np.nan)
-        fin = shown[np.isfinite(shown)]
-        extend = "neither"
-        if ou.signed and fin.size:
-            full = float(np.max(np.abs(fin))) or 1.0
-            lim = float(np.percentile(np.abs(fin), 95)) or full
-            if ou.guides:
-                lim = max(lim, 2 * max(abs(g) for g in ou.guides))
-            lim = min(lim, full)
-            extend = "both" if lim < full else "neither"
-            cmap, vmin, vmax = "RdBu_r", -lim, lim
-        else:
-            cmap = "viridis"
-            vmin, vmax = (float(fin.min()), float(fin.max())) if fin.size else (0, 1)
-            if vmin == vmax:
-                vmin, vmax = vmin - 0.5, vmax + 0.5
-        cm = plt.get_cmap(cmap).copy()
-        cm.set_bad("0.85")
+        cmap, norm, extend, note = color_scale(ou, vals)
+        cmap = cmap.copy()
+        cmap.set_bad("0.85")
         if grid:
             Z = np.full((len(yv), len(xv)), np.nan)
             S = np.full((len(yv), len(xv)), "", dtype=object)
@@ -735,19 +818,25 @@ def plot_heatmap(sw, args):
                 if S[yi[b], xi[a]] != "":
                     dup += 1
                     continue
-                Z[yi[b], xi[a]] = shown[j]
+                Z[yi[b], xi[a]] = vals[j]
                 S[yi[b], xi[a]] = sw.status[r]
             if dup and k == 0:
                 warn(f"{dup} rows share a cell of the {xa} x {ya} grid: showing the first of each "
                      f"(hold the other axes with --where)")
             X = np.array(xv) * xu.scale
             Y = np.array(yv) * yu.scale
+            XE, YE = cell_edges(X), cell_edges(Y)
             ax.grid(False)
-            pm = ax.pcolormesh(cell_edges(X), cell_edges(Y), np.ma.masked_invalid(Z), cmap=cm,
-                               vmin=vmin, vmax=vmax, shading="flat")
-            bad = [(X[i], Y[j], S[j, i]) for j in range(len(yv)) for i in range(len(xv))
-                   if S[j, i] not in ("", "ok")]
-            if ou.signed and np.isfinite(Z).sum() >= 4 and len(xv) > 1 and len(yv) > 1:
+            pm = ax.pcolormesh(XE, YE, np.ma.masked_invalid(Z), cmap=cmap, norm=norm, shading="flat")
+            cells = [(i, j, S[j, i], math.isfinite(Z[j, i])) for j in range(len(yv)) for i in range(len(xv))
+                     if S[j, i] not in ("", "ok")]
+            for i, j, st, valued in cells:
+                if valued:
+                    ax.add_patch(mpatches.Rectangle((XE[i], YE[j]), XE[i + 1] - XE[i], YE[j + 1] - YE[j], fill=False,
+                                                    hatch=HATCH, edgecolor="0.25", linewidth=0, alpha=0.45))
+            hat = [st for _, _, st, valued in cells if valued]
+            bad = [(X[i], Y[j], st) for i, j, st, valued in cells if not valued]
+            if ou.signed and not ou.discrete and np.isfinite(Z).sum() >= 4 and len(xv) > 1 and len(yv) > 1:
                 zz = np.ma.masked_invalid(Z)
                 levels = sorted(set([0.0] + list(ou.guides)))
                 levels = [v for v in levels if zz.min() < v < zz.max()]
@@ -756,25 +845,38 @@ def plot_heatmap(sw, args):
                                     linewidths=[1.6 if v == 0 else 1.1 for v in levels],
                                     linestyles=["solid" if v == 0 else "dashed" for v in levels])
                     ax.clabel(cs, fmt={v: f"{v:g}" for v in levels}, fontsize=8)
-            ax.set_xlim(cell_edges(X)[0], cell_edges(X)[-1])
-            ax.set_ylim(cell_edges(Y)[0], cell_edges(Y)[-1])
+                    if k == 0 and 0.0 in levels:
+                        ax.plot([], [], color="black", linewidth=1.6, label=f"{ou.label} = 0")
+            ax.set_xlim(XE[0], XE[-1])
+            ax.set_ylim(YE[0], YE[-1])
         else:
             X = sw.cols[xa][idx] * xu.scale
             Y = sw.cols[ya][idx] * yu.scale
-            pm = ax.scatter(X[okm], Y[okm], c=shown[okm], cmap=cm, vmin=vmin, vmax=vmax, s=14, plotnonfinite=True)
-            bad = [(X[j], Y[j], sw.status[r]) for j, r in enumerate(idx) if not okm[j]]
+            fin = np.isfinite(vals)
+            pm = ax.scatter(X[fin], Y[fin], c=vals[fin], cmap=cmap, norm=norm, s=14)
+            hatch_rows = fin & ~okm
+            ax.scatter(X[hatch_rows], Y[hatch_rows], s=30, facecolors="none", edgecolors="0.25", linewidths=0.8,
+                       hatch=HATCH)
+            hat = [sw.status[r] for j, r in enumerate(idx) if hatch_rows[j]]
+            bad = [(X[j], Y[j], sw.status[r]) for j, r in enumerate(idx) if not fin[j] and not okm[j]]
         for st in sorted(set(b[2] for b in bad)):
             pts = [(a, b) for a, b, s in bad if s == st]
             m = STATUS_MARKERS.get(st, "o")
             ax.plot([p[0] for p in pts], [p[1] for p in pts], linestyle="none", marker=m, markersize=4,
                     color="0.15", markerfacecolor="none" if m not in ("x", "X", "P", "*") else "0.15")
-            if k == 0:
-                counts[st] = len(pts)
-        fig.colorbar(pm, ax=ax, label=ou.text(), extend=extend)
+            counts[st] = max(counts.get(st, 0), len(pts))
+        for st in set(hat):
+            hatched[st] = max(hatched.get(st, 0), hat.count(st))
+        no_value = max(no_value, int((okm & ~np.isfinite(vals)).sum()))
+        if ou.discrete:
+            discrete_colorbar(fig, ax, pm, ou, vals)
+        else:
+            fig.colorbar(pm, ax=ax, label=ou.text() + (f"\n{note}" if note else ""), extend=extend)
         for path in args.overlay or []:
             ox, oy = read_overlay(path, xa, ya)
-            ax.plot(np.array(ox) * xu.scale, np.array(oy) * yu.scale, color="black", linewidth=1.4,
-                    linestyle="--", label=args.overlay_label or os.path.basename(path))
+            # a colour of its own, so that it shows over the zero contour it may follow
+            ax.plot(np.array(ox) * xu.scale, np.array(oy) * yu.scale, color="#2ca02c", linewidth=2.0,
+                    linestyle=(0, (4, 2.5)), label=args.overlay_label or os.path.basename(path), zorder=5)
         for text in args.vline or []:
             v, lab = parse_line_arg(text, "--vline")
             ax.axvline(v * xu.scale, color="black", linewidth=0.9, linestyle="-.")
@@ -786,7 +888,7 @@ def plot_heatmap(sw, args):
         ax.grid(False)
         if n > 1:
             ax.set_title(f"({PANEL[k]})", loc="left", fontweight="bold")
-    add_legend(axs[0], counts, below=True)
+    add_legend(axs[0], counts, below=True, hatched=hatched, no_value=no_value, columns=4 if n == 1 else 2)
     title(fig, sw, args, held)
     return fig
 
@@ -835,8 +937,8 @@ def plot_hist(sw, args):
                 share = float(np.mean(np.abs(fin) < 90)) * 100
                 label += f": {share:.1f} % land without flipping"
             if fin.size:
-                bins = "auto" if not ou.boolean else [-0.5, 0.5, 1.5]
-                ax.hist(fin, bins=bins, color=colors[gi], alpha=0.55 if len(groups) > 1 else 0.8,
+                bins = np.arange(len(ou.discrete) + 1) - 0.5 if ou.discrete else "auto"
+                ax.hist(fin, bins=bins, rwidth=0.8 if ou.discrete else None, color=colors[gi], alpha=0.55 if len(groups) > 1 else 0.8,
                         label=label, edgecolor="white", linewidth=0.4)
             else:
                 ax.plot([], [], color=colors[gi], label=label)
@@ -844,9 +946,9 @@ def plot_hist(sw, args):
             ax.axvline(0, color="black", linewidth=0.8, linestyle="--")
         for gv in ou.guides:
             ax.axvline(gv, color="gray", linewidth=0.9, linestyle=":")
-        if ou.boolean:
-            ax.set_xticks([0, 1])
-            ax.set_xticklabels(["false", "true"])
+        if ou.discrete:
+            ax.set_xticks(range(len(ou.discrete)))
+            ax.set_xticklabels(ou.discrete)
         ax.set_xlabel(ou.text())
         ax.set_ylabel("rows")
         ax.legend(loc="best", framealpha=0.85)
@@ -893,7 +995,8 @@ def main(argv=None):
     if args.heatmap and args.hist:
         fail("--heatmap and --hist: choose one")
     style()
-    try:
+
+    def body():
         sw = Sweep(args.csv, args.manifest)
         if sw.n == 0:
             raise InputError(f"{args.csv}: no rows")
@@ -904,17 +1007,9 @@ def main(argv=None):
         else:
             fig = plot_lines(sw, args)
         out = args.out or os.path.splitext(args.csv)[0] + (".heatmap" if args.heatmap else ".hist" if args.hist else "") + ".png"
-        d = os.path.dirname(os.path.abspath(out))
-        if not os.path.isdir(d):
-            raise InputError(f"{out}: no such folder")
-        fig.savefig(out, dpi=args.dpi)
-        plt.close(fig)
-    except InputError as e:
-        fail(str(e))
-    except OSError as e:
-        fail(f"{e.filename or ''}: {e.strerror or e}")
-    print(f"wrote {out}", file=sys.stderr)
-    return 0
+        SCRIPT.save(fig, out, dpi=args.dpi)
+
+    return SCRIPT.run(body)
 
 
 if __name__ == "__main__":

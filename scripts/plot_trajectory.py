@@ -54,32 +54,17 @@ import warnings
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import jsonc  # noqa: E402  (beside this script: JSON with comments, as jumpsim reads it)
 
+from plotting_common import InputError, Script  # noqa: E402
+
 PROG = "plot_trajectory.py"
-
-
-class InputError(Exception):
-    pass
-
-
-def fail(msg):
-    sys.stderr.write(f"{PROG}: error: {msg}\n")
-    sys.exit(2)
-
-
-def warn(msg):
-    sys.stderr.write(f"{PROG}: note: {msg}\n")
-
-
-try:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import matplotlib.ticker
-    import numpy as np
-    from matplotlib.patches import Polygon
-except ImportError as e:  # pragma: no cover
-    fail(f"{e}: run with /usr/bin/python3 and install python3-matplotlib (scripts/deps.sh)")
+SCRIPT = Script(PROG)
+fail, warn = SCRIPT.fail, SCRIPT.warn
+SCRIPT.need_matplotlib()
+import matplotlib  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.patches import Polygon  # noqa: E402
 
 GROUND = ("stance", "contact")
 BODY_COLORS = ["#7f7f7f", "#ff7f0e", "#1f77b4", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf"]
@@ -434,6 +419,48 @@ def merged_events(traj, t0, t1):
     return [(t, ", ".join(n)) for t, n in out]
 
 
+# Event names waiting for the final layout: (axes, [(x, name)], fontsize, top); label_events places them.
+EVENT_LABELS = []
+
+
+def label_events(ax, events, fontsize, top=True):
+    """Event names in a strip along the top (or bottom) of the axes: each horizontal at its
+    event's x, inside the axes, in the first row where it overlaps no other name; the y range
+    then grows so that no curve reaches the strip. Call once the layout is final."""
+    if not events:
+        return
+    renderer = ax.figure.canvas.get_renderer()
+    box = ax.get_window_extent(renderer)
+    placed, rows, height = [], 0, 0.0
+    for x, name in sorted(events):
+        t = ax.text(x, 1.0, f" {name} ", transform=ax.get_xaxis_transform(), fontsize=fontsize, color="0.25",
+                    ha="left", va="top" if top else "bottom", clip_on=False, zorder=30)
+        bb = t.get_window_extent(renderer)
+        if bb.x1 > box.x1:
+            t.set_ha("right")
+        height = max(height, bb.height)
+        for row in range(len(events)):
+            offset = (row * bb.height + 2) / box.height
+            t.set_y(1.0 - offset if top else offset)
+            bb = t.get_window_extent(renderer)
+            if not any(bb.overlaps(o) for o in placed):
+                break
+        placed.append(bb)
+        rows = max(rows, row + 1)
+    strip = (rows * height + 6) / box.height
+    lo, hi = ax.get_ylim()
+    if top:
+        ax.set_ylim(lo, lo + (hi - lo) / (1 - strip))
+    else:
+        ax.set_ylim(hi - (hi - lo) / (1 - strip), hi)
+
+
+def place_event_labels():
+    for ax, events, fontsize, top in EVENT_LABELS:
+        label_events(ax, events, fontsize, top)
+    EVENT_LABELS.clear()
+
+
 def draw_omega(ax, traj, geo, bodies, t0, t1, labels=True, skip_before=None, fontsize=6.5, top=True):
     sel = (traj.t >= t0) & (traj.t <= t1)
     t = traj.t[sel]
@@ -447,16 +474,15 @@ def draw_omega(ax, traj, geo, bodies, t0, t1, labels=True, skip_before=None, fon
     if traj.t_takeoff is not None:
         ax.axvspan(float(traj.t[0]), traj.t_takeoff, color="0.9", zorder=0, label="stance" if labels else None)
     ax.axhline(0, color="black", linewidth=0.8, linestyle="--")
-    trans = ax.get_xaxis_transform()
     for te, name, _ in traj.events:
         if name == "event" and t0 <= te <= t1 and te > traj.t[0]:
             ax.axvline(te, color="0.6", linewidth=0.6, linestyle=":")
+    named = []
     for te, text in merged_events(traj, t0, t1):
         ax.axvline(te, color="0.4", linewidth=0.7, linestyle=":")
-        if skip_before is not None and te <= skip_before:
-            continue
-        ax.text(te, 0.98 if top else 0.02, " " + text + " ", transform=trans, fontsize=fontsize,
-                va="top" if top else "bottom", ha="right", rotation=90, color="0.25")
+        if skip_before is None or te > skip_before:
+            named.append((te, text))
+    EVENT_LABELS.append((ax, named, fontsize, top))
 
 
 def post_zoom_level(traj, bodies, tz, lo, hi):
@@ -467,6 +493,25 @@ def post_zoom_level(traj, bodies, tz, lo, hi):
     if not vals.size or hi <= lo:
         return 0.5
     return float((np.median(vals) - lo) / (hi - lo))
+
+
+def keep_clear_of_inset(ax, traj, bodies, t0, t1, box):
+    """Widens the y range so that the curves under the inset (box in axes fractions) pass above
+    or below it rather than behind it."""
+    x0, y0, w, h = box
+    under = (traj.t >= t0 + (x0 - 0.02) * (t1 - t0)) & (traj.t <= t0 + (x0 + w + 0.02) * (t1 - t0))
+    vals = np.concatenate([traj.c[b + ".omega"][under] for b in bodies])
+    vals = vals[np.isfinite(vals)]
+    if not vals.size:
+        return
+    lo, hi = ax.get_ylim()
+    margin = 0.04
+    if y0 >= 0.5:  # inset on top: the curves below it
+        f = y0 - margin
+        ax.set_ylim(lo, max(hi, lo + (float(vals.max()) - lo) / f))
+    else:
+        f = y0 + h + margin
+        ax.set_ylim(min(lo, (float(vals.min()) - f * hi) / (1 - f)), hi)
 
 
 def panel_omega(ax, traj, geo, args, tmax):
@@ -492,8 +537,10 @@ def panel_omega(ax, traj, geo, args, tmax):
     ax.set_xlim(t0, t1)
     legend_loc = "lower right"
     if zoom:
-        ins = ax.inset_axes([0.3, 0.5, 0.6, 0.43] if upper else [0.3, 0.1, 0.6, 0.43])
-        legend_loc = "lower right" if upper else "upper right"
+        box = [0.25, 0.5, 0.55, 0.43] if upper else [0.25, 0.1, 0.55, 0.43]
+        keep_clear_of_inset(ax, traj, bodies, t0, t1, box)
+        ins = ax.inset_axes(box)
+        legend_loc = "center right"
         draw_omega(ins, traj, geo, bodies, t0, tz, labels=False, fontsize=6)
         ins.set_xlim(t0, tz)
         ins.tick_params(labelsize=6.5)
@@ -542,9 +589,7 @@ def panel_epj(ax_phi, ax_len, traj, geo, tmax):
                        label="stance" if ax is ax_phi else None)
         for te, text in merged_events(traj, t0, t1):
             ax.axvline(te * 1000, color="0.4", linewidth=0.7, linestyle=":")
-            if ax is ax_len:
-                ax.text(te * 1000, 0.02, " " + text + " ", transform=ax.get_xaxis_transform(), fontsize=6,
-                        va="bottom", ha="right", rotation=90, color="0.25")
+    EVENT_LABELS.append((ax_phi, [(te * 1000, text) for te, text in merged_events(traj, t0, t1)], 6, False))
     fin = np.isfinite(phi)
     phi0 = math.degrees(phi[fin][0]) if fin.any() else None
     ax_phi.plot(t_ms, np.degrees(phi), color="#9467bd", linewidth=1.6, label="φ, EPJ angle")
@@ -552,7 +597,7 @@ def panel_epj(ax_phi, ax_len, traj, geo, tmax):
         ax_phi.axhline(phi0, color="black", linestyle="--", linewidth=0.9, label=f"φ0 = {phi0:.2f}° (shut)")
     ax_phi.set_ylabel("φ (deg)")
     ax_phi.legend(loc="upper left", fontsize=6.5, framealpha=0.85)
-    ax_phi.tick_params(labelbottom=False)
+    ax_phi.tick_params(labelbottom=True, labelsize=7)
     ax_len.plot(t_ms, length, color="#2ca02c", linewidth=1.6, label="spring length L")
     if geo.natural_length is not None:
         l0 = geo.natural_length * 1000
@@ -702,7 +747,8 @@ def main(argv=None):
     plt.rcParams.update({"font.size": 9, "axes.titlesize": 9.5, "axes.labelsize": 9, "axes.grid": True,
                          "grid.alpha": 0.3, "axes.spines.top": False, "axes.spines.right": False,
                          "savefig.bbox": "tight"})
-    try:
+
+    def body():
         trajs, geos = [], []
         for k, path in enumerate(args.trajectory):
             tr = Trajectory(path)
@@ -723,21 +769,20 @@ def main(argv=None):
         tmax = args.tmax if args.tmax is not None else math.inf
         if args.animate:
             out = args.animate
-            if not os.path.isdir(os.path.dirname(os.path.abspath(out))):
-                raise InputError(f"{out}: no such folder")
+            SCRIPT.check_folder(out)
             if os.path.exists(out) and any(os.path.exists(x) and os.path.samefile(x, out)
                                            for x in args.trajectory + (args.model or [])):
                 raise InputError(f"{out}: is an input; name another file")
             frames = write_animation(trajs[0], geos[0], args, out)
             print(f"wrote {out} ({frames} frames at {args.fps} fps)", file=sys.stderr)
-            return 0
+            return
         epj = [has_epj(tr) for tr in trajs]
         if args.kind == "epj" and not all(epj):
             raise InputError(f"{trajs[epj.index(False)].path}: no EPJ (no finite spring_length column): "
                              "a trajectory of a model with an EPJ, written by this jumpsim")
         if args.kind == "all" and any(epj):
             # The EPJ panel beside the jump sequence, the angular velocities under both.
-            fig = plt.figure(figsize=(17, 7.6 * n))
+            fig = plt.figure(figsize=(14, 6.6 * n))
             gs = fig.add_gridspec(2 * n, 3, height_ratios=[1.0, 1.35] * n, width_ratios=[1, 0.9, 0.9])
             cells = []
             for r in range(n):
@@ -748,7 +793,7 @@ def main(argv=None):
                     cells[r].append(("epj", (top, fig.add_subplot(sub[1], sharex=top))))
                 cells[r] += [("stance", fig.add_subplot(gs[2 * r + 1, 0])), ("omega", fig.add_subplot(gs[2 * r + 1, 1:3]))]
         elif args.kind == "all":
-            fig = plt.figure(figsize=(13, 7.6 * n))
+            fig = plt.figure(figsize=(12, 6.6 * n))
             gs = fig.add_gridspec(2 * n, 2, height_ratios=[1.0, 1.35] * n, width_ratios=[1, 1.15])
             cells = []
             for r in range(n):
@@ -772,7 +817,7 @@ def main(argv=None):
         names = {"sequence": "jump sequence", "stance": "take-off stage", "omega": "angular velocities",
                  "epj": "the EPJ: angle and spring"}
         for r, (tr, geo) in enumerate(zip(trajs, geos)):
-            label = args.label[r] if args.label else os.path.basename(tr.path)
+            label = args.label[r] if args.label else (f"run {r + 1}" if n > 1 else "")
             for kind, ax in cells[r]:
                 if kind == "sequence":
                     panel_sequence(ax, tr, geo, args, tmax)
@@ -783,7 +828,7 @@ def main(argv=None):
                     ax = ax[0]
                 else:
                     panel_omega(ax, tr, geo, args, tmax)
-                ax.set_title(f"({PANEL[panel % 26]}) {label}: {names[kind]}", loc="left")
+                ax.set_title(f"({PANEL[panel % 26]}) " + (f"{label}: " if label else "") + names[kind], loc="left")
                 panel += 1
         if args.kind == "omega" and n > 1:
             for _, ax in [c[0] for c in cells[1:]]:
@@ -793,18 +838,11 @@ def main(argv=None):
         with warnings.catch_warnings():  # the EPJ panel's paired axes: tight_layout still places them well
             warnings.simplefilter("ignore", UserWarning)
             fig.tight_layout()
+        place_event_labels()
         out = args.out or os.path.splitext(args.trajectory[0])[0] + ".png"
-        d = os.path.dirname(os.path.abspath(out))
-        if not os.path.isdir(d):
-            raise InputError(f"{out}: no such folder")
-        fig.savefig(out, dpi=args.dpi)
-        plt.close(fig)
-    except InputError as e:
-        fail(str(e))
-    except OSError as e:
-        fail(f"{e.filename or ''}: {e.strerror or e}")
-    print(f"wrote {out}", file=sys.stderr)
-    return 0
+        SCRIPT.save(fig, out, dpi=args.dpi)
+
+    return SCRIPT.run(body)
 
 
 if __name__ == "__main__":

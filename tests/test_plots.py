@@ -351,5 +351,171 @@ class StatusMarkers(unittest.TestCase):
         plot_sweep.plt.close(fig)
 
 
+def import_script(name):
+    sys.path.insert(0, SCRIPTS)
+    try:
+        return __import__(name)
+    finally:
+        sys.path.pop(0)
+
+
+def drawn(module, *args):
+    """The figure the script's main would save for these arguments (nothing is written)."""
+    saved = {}
+    original = module.SCRIPT.save
+    module.SCRIPT.save = lambda fig, out, **kw: saved.setdefault("fig", fig)
+    try:
+        module.main(list(args) + ["--out", os.devnull])
+    finally:
+        module.SCRIPT.save = original
+    return saved["fig"]
+
+
+def grid_with_outcomes(folder):
+    """An 8 x 6 grid over joint_x, joint_y: omega_final crosses zero at x = 0.0325 inside the
+    columns whose status is timeout (with a value), two corner cells slip (no value), two cells
+    are extreme backward flips (~40 rad/s); epj_end and no_flip as jumpsim writes them."""
+    rows = ["index,joint_x,joint_y,omega_final,no_flip,epj_end,status,message"]
+    i = 0
+    for x in [0.02 + 0.005 * a for a in range(8)]:
+        for y in [0.002 * b for b in range(6)]:
+            w = 100 * (x - 0.0325) + 20 * y
+            status, end = ("timeout" if 0.028 < x < 0.037 else "ok"), ("relocked" if w < 0 else "on_stop")
+            if x > 0.05 and y > 0.007:
+                status, w, end = "slip", math.nan, "nan"
+            if i in (36, 37):  # backward flips among the positive cells
+                w = 40.0 if i == 36 else 38.0
+            nf = "nan" if math.isnan(w) else ("true" if abs(w) < 0.5 else "false")
+            rows.append(f"{i},{x!r},{y!r},{num(w)},{nf},{end},{status},")
+            i += 1
+    path = write(os.path.join(folder, "outcomes.csv"), "\n".join(rows) + "\n")
+    man = {"study": {"mode": "grid", "model": {"epj": {"joint_x": 0.03, "joint_y": 0.004}},
+                     "axes": [{"name": "joint_x", "param": "/epj/joint_x"}, {"name": "joint_y", "param": "/epj/joint_y"}],
+                     "outputs": ["omega_final", "no_flip", "epj_end"]}}
+    write(path + ".json", json.dumps(man))
+    return path
+
+
+class SweepFigures(unittest.TestCase):
+    """What plot_sweep draws, read back from the figure: every value whatever its row's status,
+    discrete colours for booleans and categories, zero contours through every valued cell, a
+    colour scale that a few extreme cells do not wash out."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory(prefix="jumpsim-figures-")
+        cls.csv = grid_with_outcomes(cls.tmp.name)
+        cls.ps = import_script("plot_sweep")
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def heatmap(self, output, *more):
+        fig = drawn(self.ps, self.csv, "--heatmap", "joint_x", "joint_y", "--y", output, *more)
+        ax = fig.axes[0]
+        mesh = next(c for c in ax.collections if hasattr(c, "get_array") and c.get_array() is not None
+                    and c.get_array().ndim >= 1 and c.get_array().size == 48)
+        return fig, ax, mesh
+
+    def test_values_are_drawn_whatever_the_status(self):
+        fig, ax, mesh = self.heatmap("omega_final")
+        drawn_cells = int((~self.ps.np.ma.getmaskarray(mesh.get_array())).sum())
+        self.assertEqual(drawn_cells, 48 - 2, "every cell but the two slips (no value) is coloured")
+        hatched = [p for p in ax.patches if p.get_hatch()]
+        self.assertEqual(len(hatched), 2 * 6, "each timeout cell (with a value) is hatched, not masked")
+        labels = [t.get_text() for t in ax.get_legend().get_texts()]
+        self.assertTrue(any(t.startswith("timeout, value drawn (12)") for t in labels), labels)
+        self.assertTrue(any(t.startswith("slip (2)") for t in labels), labels)
+        self.ps.plt.close(fig)
+
+    def test_the_zero_contour_runs_through_cells_that_are_not_ok(self):
+        fig, ax, mesh = self.heatmap("omega_final")
+        xs = [v[0] for c in ax.collections if c is not mesh for p in c.get_paths() for v in p.vertices]
+        self.assertTrue(xs, "no zero contour")
+        self.assertTrue(all(28 < x < 37 for x in xs), f"the zero contour lies in the timeout columns: {sorted(xs)[:3]}")
+        self.ps.plt.close(fig)
+
+    def test_a_few_extreme_cells_do_not_set_the_colour_scale(self):
+        fig, ax, mesh = self.heatmap("omega_final")
+        lo, hi = mesh.norm.vmin, mesh.norm.vmax
+        self.assertEqual(lo, -hi)
+        self.assertLess(hi, 10, "the 40 rad/s cells are clipped, so the cells near zero stay readable")
+        bar = fig.axes[1]
+        self.assertIn("colours stop at ±", bar.get_ylabel())
+        self.assertIn("2 of 46 beyond", bar.get_ylabel())
+        self.assertEqual(mesh.colorbar.extend, "max", "clipped on the side of the flips only")
+        self.ps.plt.close(fig)
+
+    def test_booleans_and_categories_take_one_colour_each(self):
+        for output, names in (("no_flip", ["false", "true"]), ("epj_end", ["relocked", "on_stop"])):
+            fig, ax, mesh = self.heatmap(output)
+            self.assertEqual(mesh.cmap.N, len(names), output)
+            ticks = [t.get_text().split(" (")[0] for t in mesh.colorbar.ax.get_yticklabels()]
+            self.assertEqual(ticks, names, output)
+            self.ps.plt.close(fig)
+
+    def test_epj_end_in_lines_and_histograms(self):
+        fig = drawn(self.ps, self.csv, "--x", "joint_x", "--y", "epj_end", "--where", "joint_y=0.004")
+        self.assertEqual([t.get_text() for t in fig.axes[0].get_yticklabels()], ["shut", "relocked", "on_stop", "open", "none"])
+        self.ps.plt.close(fig)
+        fig = drawn(self.ps, self.csv, "--hist", "--y", "epj_end")
+        heights = [p.get_height() for p in fig.axes[0].patches]
+        self.assertEqual(sum(heights), 48 - 12 - 2, "the ok rows, by category")
+        self.ps.plt.close(fig)
+
+    def test_an_overlay_stands_apart_from_the_zero_contour(self):
+        curve = write(os.path.join(self.tmp.name, "curve.csv"), "joint_x,joint_y\n0.0325,0\n0.0325,0.01\n")
+        fig, ax, _ = self.heatmap("omega_final", "--overlay", curve, "--overlay-label", "trace")
+        line = next(l for l in ax.lines if l.get_label() == "trace")
+        self.assertNotEqual(self.ps.mcolors.to_hex(line.get_color()), "#000000", "drawn in the contour's black")
+        self.assertEqual(line.get_linestyle(), "--")
+        self.ps.plt.close(fig)
+
+
+class TrajectoryFigure(unittest.TestCase):
+    """plot_trajectory's figure as a reader sees it: no event name overlaps another or leaves its
+    panel, every panel has tick labels, titles name what is shown, a sensible size."""
+
+    def test_layout(self):
+        pt = import_script("plot_trajectory")
+        with tempfile.TemporaryDirectory(prefix="jumpsim-traj-") as d:
+            t1, model = trajectory(d, "with.csv", epj=True)
+            t0, _ = trajectory(d, "without.csv", epj=False)
+            events = write(os.path.join(d, "run.json"), json.dumps({"status": "ok", "events": [
+                {"name": "start", "t": 0}, {"name": "epj_release", "t": 0.004}, {"name": "lift:body.outline[1]", "t": 0.005},
+                {"name": "takeoff", "t": 0.02}, {"name": "epj_relock", "t": 0.021}, {"name": "apex", "t": 0.3},
+                {"name": "land:leg.foot", "t": 0.42}]}))
+            fig = drawn(pt, t1, t0, "--model", model, "--events", events, "--events", events)
+        width, height = fig.get_size_inches() * 150
+        self.assertLessEqual(max(width, height), 2400, "pixels at the default 150 dpi")
+        renderer = fig.canvas.get_renderer()
+        fig.canvas.draw()
+        for ax in fig.axes:
+            title = ax.get_title(loc="left")
+            if title:
+                self.assertNotIn(".csv", title)
+            if ax.get_visible() and ax.get_xlabel():
+                self.assertTrue(any(t.get_text() for t in ax.get_xticklabels()), f"no x tick labels: {title}")
+            names = [t for t in ax.texts if t.get_text().strip() and t.get_transform() != ax.transAxes]
+            box = ax.get_window_extent(renderer)
+            boxes = [t.get_window_extent(renderer) for t in names]
+            for i, b in enumerate(boxes):
+                self.assertTrue(box.x0 - 1 <= b.x0 and b.x1 <= box.x1 + 1, f"'{names[i].get_text()}' leaves its panel")
+                for o in boxes[:i]:
+                    self.assertFalse(b.overlaps(o), f"'{names[i].get_text()}' overlaps another name")
+        pt.plt.close(fig)
+
+
+class SharedBoilerplate(unittest.TestCase):
+    def test_the_scripts_share_one_error_and_save_path(self):
+        for name in ("plot_model.py", "plot_sweep.py", "plot_trajectory.py"):
+            with open(os.path.join(SCRIPTS, name), encoding="utf-8") as f:
+                text = f.read()
+            self.assertIn("from plotting_common import", text, name)
+            for own in ("class InputError", "def fail(", "matplotlib.use(", "fig.savefig("):
+                self.assertNotIn(own, text, f"{name} has its own {own}")
+
+
 if __name__ == "__main__":
     unittest.main(verbosity=2)
