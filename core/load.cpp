@@ -814,8 +814,8 @@ int Model::joint_index(const std::string& name) const {
 Model load_model(const json& document, const std::string& file) {
   try {
     return ModelBuilder(document, file).build();
-  } catch (const InputError&) {
-    throw;
+  } catch (const InputError& e) {
+    throw InputError(e.file(), name_pointer(document, e.pointer()), e.detail());  // /bodies/body/outline, not /bodies/0/outline
   } catch (const json::exception& e) {  // a type error we did not anticipate is still the user's
     throw InputError(file, "", std::string("malformed model: ") + e.what());
   }

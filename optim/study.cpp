@@ -134,9 +134,9 @@ class StudyBuilder {
   // A model value that an optimisation varies: a number, not fixed by "set".
   void check_varied(Reader& r, const std::string& key, const std::string& pointer) const {
     const json& v = model_value(s_.model_document, pointer, r.at(key));
-    if (!v.is_number()) r.fail(key, pointer + " is a " + std::string(v.type_name()) + " in the model; only numbers can be varied");
+    if (!v.is_number()) r.fail(key, name_pointer(s_.model_document, pointer) + " is a " + std::string(v.type_name()) + " in the model; only numbers can be varied");
     for (const std::string& p : model_.set_pointers)
-      if (p == pointer) r.fail(key, pointer + " is also fixed by \"set\"");
+      if (p == pointer) r.fail(key, name_pointer(s_.model_document, pointer) + " is also fixed by \"set\"");
   }
 
   std::pair<double, double> read_bounds(Reader& r) {
@@ -254,7 +254,7 @@ class StudyBuilder {
     Trace t;
     t.param = resolve_names(s_.model_document, r.string("param"));
     check_varied(r, "param", t.param);
-    if (t.param == s_.zero.param.param) r.fail("param", t.param + " is the parameter whose roots are traced; trace another one");
+    if (t.param == s_.zero.param.param) r.fail("param", name_pointer(s_.model_document, t.param) + " is the parameter whose roots are traced; trace another one");
     t.name = r.has("name") ? r.string("name") : last_token(t.param);
     if (!r.has("name")) r.optional("name");
     const bool values = r.has("values"), linspace = r.has("linspace");
@@ -281,7 +281,7 @@ class StudyBuilder {
     check_varied(r, "param", p.param);
     p.name = r.has("name") ? r.string("name") : last_token(p.param);
     if (!r.has("name")) r.optional("name");
-    if (taken.count(p.param)) r.fail("param", p.param + " is already a parameter");
+    if (taken.count(p.param)) r.fail("param", name_pointer(s_.model_document, p.param) + " is already a parameter");
     if (taken.count("name:" + p.name)) r.fail("name", "two parameters are named '" + p.name + "'");
     std::tie(p.lo, p.hi) = read_bounds(r);
     const double model = s_.model_document.at(json::json_pointer(p.param)).get<double>();

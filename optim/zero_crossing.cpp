@@ -3,6 +3,7 @@
 #include "drivers.hpp"
 #include "report.hpp"
 
+#include "core/load.hpp"
 #include "core/outputs.hpp"
 
 #include <omp.h>
@@ -86,7 +87,7 @@ std::string trace_csv(const OptimizeStudy& study, const std::vector<RootReport>&
 json run_zero_crossing(const OptimizeStudy& study, const RunSettings& settings) {
   const ZeroCrossingSpec& z = study.zero;
   const sweep::PointEvaluator evaluator(study.model_document, study.model_file, settings.simulate);
-  json out = {{"param", z.param.param}, {"name", z.param.name}, {"output", z.output->name}, {"bounds", {z.param.lo, z.param.hi}}};
+  json out = {{"param", name_pointer(study.model_document, z.param.param)}, {"name", z.param.name}, {"output", z.output->name}, {"bounds", {z.param.lo, z.param.hi}}};
   if (!z.trace) {
     const RootReport r = roots_with(study, evaluator, {}, settings.threads);
     out.update(roots_json(r));
@@ -125,7 +126,7 @@ json run_zero_crossing(const OptimizeStudy& study, const RunSettings& settings) 
     trace.push_back(entry);
     simulations += reports[k].simulations;
   }
-  out["trace"] = {{"name", z.trace->name}, {"param", z.trace->param}, {"values", values}};
+  out["trace"] = {{"name", z.trace->name}, {"param", name_pointer(study.model_document, z.trace->param)}, {"values", values}};
   out["csv"] = study.csv;
   out["simulations"] = simulations;
   out["curve"] = trace;

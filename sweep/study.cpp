@@ -118,11 +118,11 @@ class StudyBuilder {
     const json::json_pointer parsed(a.param);
     if (target.is_boolean()) a.boolean = true;
     else if (!target.is_number())
-      r.fail("param", a.param + " is a " + std::string(target.type_name()) + " in the model; only numbers and booleans can be swept");
+      r.fail("param", name_pointer(s_.model_document, a.param) + " is a " + std::string(target.type_name()) + " in the model; only numbers and booleans can be swept");
     for (const Axis& other : s_.axes)
-      if (other.param == a.param) r.fail("param", a.param + " is already swept by axis '" + other.name + "'");
+      if (other.param == a.param) r.fail("param", name_pointer(s_.model_document, a.param) + " is already swept by axis '" + other.name + "'");
     for (const std::string& p : model_.set_pointers)
-      if (p == a.param) r.fail("param", a.param + " is also fixed by \"set\"");
+      if (p == a.param) r.fail("param", name_pointer(s_.model_document, a.param) + " is also fixed by \"set\"");
 
     static const std::pair<const char*, Axis::Kind> kinds[] = {
         {"values", Axis::Kind::values}, {"linspace", Axis::Kind::linspace}, {"logspace", Axis::Kind::logspace},

@@ -162,8 +162,9 @@ void check_loads(const StudyModel& m, const json& document, const std::vector<st
   try {
     (void)load_model(document, m.model_path);
   } catch (const InputError& e) {
+    const std::string at = resolve_names(document, e.pointer());  // the message's is by name, the set's by index
     for (const std::string& p : pointers)
-      if (e.pointer() == p || e.pointer().rfind(p + "/", 0) == 0)
+      if (at == p || at.rfind(p + "/", 0) == 0)
         throw InputError(study_file, join(set_at, p), "the model does not accept this value: " + e.detail());
     if (pointers.empty()) throw;
     throw InputError(e.file(), e.pointer(), e.detail() + " (with the \"set\" of " + study_file + ")");

@@ -65,12 +65,12 @@ nlohmann::json without_module_origin(nlohmann::json doc) {
 }
 
 nlohmann::json with(nlohmann::json doc, const std::string& pointer, const nlohmann::json& value) {
-  doc[nlohmann::json::json_pointer(pointer)] = value;
+  doc[nlohmann::json::json_pointer(resolve_names(doc, pointer))] = value;
   return doc;
 }
 
 nlohmann::json without(nlohmann::json doc, const std::string& pointer) {
-  const nlohmann::json::json_pointer p(pointer);
+  const nlohmann::json::json_pointer p(resolve_names(doc, pointer));
   if (doc.at(p.parent_pointer()).erase(p.back()) != 1) throw std::runtime_error(pointer + " is not in the document");
   return doc;
 }

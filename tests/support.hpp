@@ -30,8 +30,8 @@ std::string slurp(const std::string& path);
 // Writes text to a fresh temporary file and returns its path.
 std::string write_temp(const std::string& text, const std::string& suffix = ".json");
 
-// The document with the value at `pointer` set (created if its parent exists) or removed
-// (it must exist).
+// The document with the value at `pointer` (by name or index, as --set) set (created if its
+// parent exists) or removed (it must exist).
 nlohmann::json with(nlohmann::json doc, const std::string& pointer, const nlohmann::json& value);
 nlohmann::json without(nlohmann::json doc, const std::string& pointer);
 // The same model with its EPJ module's frame origin at O (no epj.module_origin): the module's

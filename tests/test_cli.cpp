@@ -106,30 +106,30 @@ const BadModel kBadModels[] = {
     {"unknown_top_level_key", [](const json& d) { return with(d, "/colour", "red"); }, "/colour", "unknown key"},
     {"misspelt_epj_key", [](const json& d) { return with(d, "/epj/stiffnes", 1566); }, "/epj/stiffnes", "unknown key"},
     {"unknown_release_key", [](const json& d) { return with(d, "/epj/release/angel", 1); }, "/epj/release/angel", "unknown key"},
-    {"unknown_body_key", [](const json& d) { return with(d, "/bodies/1/mas", 1); }, "/bodies/1/mas", "unknown key"},
+    {"unknown_body_key", [](const json& d) { return with(d, "/bodies/rear_frame/mas", 1); }, "/bodies/rear_frame/mas", "unknown key"},
     {"unknown_solver_key", [](const json& d) { return with(d, "/solver/rtoll", 1); }, "/solver/rtoll", "unknown key"},
-    {"bad_named_point", [](const json& d) { return with(d, "/bodies/0/points/nose", {{"x", 0.1}}); }, "/bodies/0/points/nose", "expected [x, y]"},
-    {"mass_is_a_string", [](const json& d) { return with(d, "/bodies/0/mass", "heavy"); }, "/bodies/0/mass", "expected a number"},
+    {"bad_named_point", [](const json& d) { return with(d, "/bodies/body/points/nose", {{"x", 0.1}}); }, "/bodies/body/points/nose", "expected [x, y]"},
+    {"mass_is_a_string", [](const json& d) { return with(d, "/bodies/body/mass", "heavy"); }, "/bodies/body/mass", "expected a number"},
     {"enabled_is_a_string", [](const json& d) { return with(d, "/epj/enabled", "yes"); }, "/epj/enabled", "expected a boolean"},
     {"bodies_is_an_object", [](const json& d) { return with(d, "/bodies", json::object()); }, "/bodies", "expected an array"},
-    {"missing_mass", [](const json& d) { return without(d, "/bodies/0/mass"); }, "/bodies/0/mass", "missing required value"},
+    {"missing_mass", [](const json& d) { return without(d, "/bodies/body/mass"); }, "/bodies/body/mass", "missing required value"},
     {"missing_stiffness", [](const json& d) { return without(d, "/epj/stiffness"); }, "/epj/stiffness", "missing required value"},
     {"missing_ground", [](const json& d) { return without(d, "/ground"); }, "/ground", "missing required value"},
-    {"zero_mass", [](const json& d) { return with(d, "/bodies/2/mass", 0); }, "/bodies/2/mass", "must be positive"},
-    {"negative_mass", [](const json& d) { return with(d, "/bodies/0/mass", -0.1); }, "/bodies/0/mass", "must be positive"},
-    {"zero_inertia", [](const json& d) { return with(d, "/bodies/1/inertia", 0); }, "/bodies/1/inertia", "must be positive"},
+    {"zero_mass", [](const json& d) { return with(d, "/bodies/femur/mass", 0); }, "/bodies/femur/mass", "must be positive"},
+    {"negative_mass", [](const json& d) { return with(d, "/bodies/body/mass", -0.1); }, "/bodies/body/mass", "must be positive"},
+    {"zero_inertia", [](const json& d) { return with(d, "/bodies/rear_frame/inertia", 0); }, "/bodies/rear_frame/inertia", "must be positive"},
     {"negative_stiffness", [](const json& d) { return with(d, "/epj/stiffness", -1566); }, "/epj/stiffness", "must be positive"},
-    {"zero_torsion_stiffness", [](const json& d) { return with(d, "/torsion_springs/0/stiffness", 0); }, "/torsion_springs/0/stiffness",
+    {"zero_torsion_stiffness", [](const json& d) { return with(d, "/torsion_springs/drive/stiffness", 0); }, "/torsion_springs/drive/stiffness",
      "must be positive"},
     {"no_knee_angle", [](const json& d) { return without(d, knee_angle(d)); }, "/joints", "cannot be assembled"},
     {"two_initial_contacts", [](const json& d) { return with(d, "/ground/initial_contacts", {"body.nose", "body.tail"}); }, "/joints",
      "cannot be assembled"},
     {"no_initial_contact", [](const json& d) { return with(d, "/ground/initial_contacts", json::array()); }, "/joints",
      "cannot be assembled"},
-    {"unknown_parent_body", [](const json& d) { return with(d, "/joints/0/parent", "thorax"); }, "/joints/0/parent", "no body named 'thorax'"},
+    {"unknown_parent_body", [](const json& d) { return with(d, "/joints/hip/parent", "thorax"); }, "/joints/hip/parent", "no body named 'thorax'"},
     {"unknown_foot_body", [](const json& d) { return with(d, "/ground/foot", "leg.foot"); }, "/ground/foot", "no body named 'leg'"},
     {"unknown_foot_point", [](const json& d) { return with(d, "/ground/foot", "tibia.toe"); }, "/ground/foot", "no point named 'toe'"},
-    {"unknown_driver_joint", [](const json& d) { return with(d, "/couplings/0/driver", "ankle"); }, "/couplings/0/driver",
+    {"unknown_driver_joint", [](const json& d) { return with(d, "/couplings/six_bar/driver", "ankle"); }, "/couplings/six_bar/driver",
      "no joint named 'ankle'"},
     {"unknown_release_joint", [](const json& d) { return with(d, "/epj/release/joint", "ankle"); }, "/epj/release/joint",
      "no joint named 'ankle'"},
@@ -218,12 +218,12 @@ TEST(Cli, SetValueWithALineBreakStillGivesOneLine) {
 TEST(Cli, SetValueIsValidatedLikeTheFile) {
   EXPECT_TRUE(user_error(run_cli({"run", prototype_path(), "--set", "/epj/stiffness=0"}), prototype_path(), "/epj/stiffness",
                          "must be positive"));
-  EXPECT_TRUE(user_error(run_cli({"run", prototype_path(), "--set", "/bodies/0/mass=\"1\""}), prototype_path(), "/bodies/0/mass",
+  EXPECT_TRUE(user_error(run_cli({"run", prototype_path(), "--set", "/bodies/0/mass=\"1\""}), prototype_path(), "/bodies/body/mass",
                          "expected a number"));
   EXPECT_TRUE(user_error(run_cli({"run", prototype_path(), "--set", "/epj/enabled=1"}), prototype_path(), "/epj/enabled",
                          "expected a boolean"));
   EXPECT_TRUE(user_error(run_cli({"run", prototype_path(), "--set", "/joints/0/parent=\"thorax\""}), prototype_path(),
-                         "/joints/0/parent", "no body named 'thorax'"));
+                         "/joints/hip/parent", "no body named 'thorax'"));
 }
 
 // --- Command line. ----------------------------------------------------------------------
@@ -325,7 +325,7 @@ TEST(Cli, ValidateAcceptsASweepStudy) {
                       {"sweep",
                        {{"mode", "grid"},
                         {"axes", json::array({{{"name", "k"}, {"param", "/epj/stiffness"}, {"linspace", {500, 3000, 6}}},
-                                              {{"name", "m"}, {"param", "/bodies/0/mass"}, {"values", {0.12, 0.1, 0.14}}}})},
+                                              {{"name", "m"}, {"param", "/bodies/body/mass"}, {"values", {0.12, 0.1, 0.14}}}})},
                         {"outputs", {"omega_final"}}}},
                       {"output", {{"csv", dir.file("s.csv")}}}};
   const CliResult r = run_cli({"validate", dir.write("s.json", study.dump()), "--write-model", dir.file("model.json")});
@@ -342,7 +342,7 @@ TEST(Cli, ValidateOfAStudyNamesTheAxisValueThatDoesNotLoad) {
                       {"sweep",
                        {{"mode", "grid"},
                         {"axes", json::array({{{"name", "k"}, {"param", "/epj/stiffness"}, {"values", {1500, 2000}}},
-                                              {{"name", "m"}, {"param", "/bodies/0/mass"}, {"values", {0.12, -0.1}}}})},
+                                              {{"name", "m"}, {"param", "/bodies/body/mass"}, {"values", {0.12, -0.1}}}})},
                         {"outputs", {"omega_final"}}}},
                       {"output", {{"csv", dir.file("s.csv")}}}};
   const std::string path = dir.write("s.json", study.dump());
@@ -401,7 +401,7 @@ TEST(Cli, ValidateOfAnOptimizeStudyNotesEveryParameterBoundTheModelRefuses) {
 TEST(Cli, AnAssemblyFailureNamesTheSetAndTheAngleThatFixesIt) {
   const std::string set = "/bodies/3/points/foot=[0.027,0]";
   const CliResult r = run_cli({"validate", prototype_path(), "--set", set});
-  EXPECT_TRUE(user_error(r, prototype_path(), "/bodies/0/outline", "below the ground (caused by --set " + set + ")")) << describe(r);
+  EXPECT_TRUE(user_error(r, prototype_path(), "/bodies/body/outline", "below the ground (caused by --set " + set + ")")) << describe(r);
   const std::string marker = "; /joints/knee/angle = ";  // by name
   const auto at = r.err.find(marker);
   ASSERT_NE(at, std::string::npos) << r.err;

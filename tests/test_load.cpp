@@ -85,6 +85,26 @@ TEST(Load, PrototypeFileLoads) {
   EXPECT_TRUE(m.epj.enabled);
 }
 
+// --- Messages name an element by its name. ---------------------------------------------
+
+// Whatever the loader reports inside a named element of an array is written by that name, as
+// a pointer may be given; an element whose name is not its own alone keeps its index.
+TEST(Load, MessagesNameElementsByName) {
+  const json doc = prototype_document();
+  EXPECT_TRUE(rejects(with(doc, "/bodies/1/mass", -1), "/bodies/rear_frame/mass", "must be positive"));
+  EXPECT_TRUE(rejects(with(doc, "/joints/0/parent", "thorax"), "/joints/hip/parent", "no body named 'thorax'"));
+  EXPECT_TRUE(rejects(with(doc, "/couplings/0/driver", "ankle"), "/couplings/six_bar/driver", "no joint named"));
+  EXPECT_TRUE(rejects(with(doc, "/torsion_springs/0/stiffness", 0), "/torsion_springs/drive/stiffness", "must be positive"));
+  EXPECT_TRUE(rejects(with(doc, "/stops/0/lock", 1), "/stops/leg_extension/lock", "expected a boolean"));
+  EXPECT_TRUE(rejects(with(doc, "/bodies/0/outline/0", "nowhere"), "/bodies/body/outline/0", "no point named 'nowhere'"));
+  json springs = with(doc, "/springs", json::array({{{"name", "tendon"}, {"a", "body.nose"}, {"b", "tibia.foot"}, {"stiffness", -1}}}));
+  EXPECT_TRUE(rejects(springs, "/springs/tendon/stiffness", "must be positive"));
+  // Not by name: a name two bodies share, one that reads as an index, one that is not a string.
+  EXPECT_TRUE(rejects(with(doc, "/bodies/1/name", "body"), "/bodies/1/name", "duplicate body name"));
+  EXPECT_TRUE(rejects(with(with(doc, "/joints/0/name", "7"), "/joints/0/parent", "thorax"), "/joints/0/parent", "no body named"));
+  EXPECT_TRUE(rejects(with(doc, "/bodies/0/name", 5), "/bodies/0/name", "expected a string"));
+}
+
 // --- Unknown keys, at every level. ------------------------------------------------------
 
 class UnknownKey : public ::testing::TestWithParam<const char*> {};
@@ -95,9 +115,9 @@ TEST_P(UnknownKey, IsRejectedWhereItIs) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Load, UnknownKey,
-                         ::testing::Values("/bogus", "/epj/stiffnes", "/epj/release/angel", "/bodies/0/mas",
-                                           "/bodies/3/colour", "/joints/0/axis", "/couplings/0/gain",
-                                           "/torsion_springs/0/preload_x", "/stops/0/locked", "/ground/friction",
+                         ::testing::Values("/bogus", "/epj/stiffnes", "/epj/release/angel", "/bodies/body/mas",
+                                           "/bodies/tibia/colour", "/joints/hip/axis", "/couplings/six_bar/gain",
+                                           "/torsion_springs/drive/preload_x", "/stops/leg_extension/locked", "/ground/friction",
                                            "/solver/rtoll", "/outputs/bdy"));
 
 TEST(Load, KeyWithSlashIsEscapedInThePointer) {
@@ -107,10 +127,10 @@ TEST(Load, KeyWithSlashIsEscapedInThePointer) {
 // Named points are a map from names to [x, y]: any name is a point, any other value is wrong.
 TEST(Load, NamedPointMustBeTwoNumbers) {
   const json doc = prototype_document();
-  EXPECT_TRUE(rejects(with(doc, "/bodies/0/points/nose", {{"x", 0.1}, {"y", 0.0}}), "/bodies/0/points/nose", "expected [x, y]"));
-  EXPECT_TRUE(rejects(with(doc, "/bodies/0/points/extra", json::array({0.1, 0.0, 0.0})), "/bodies/0/points/extra", "expected [x, y]"));
-  EXPECT_TRUE(rejects(with(doc, "/bodies/1/points", json::array({1, 2})), "/bodies/1/points", "expected an object"));
-  EXPECT_NO_THROW(model_from(with(doc, "/bodies/0/points/extra", json::array({0.1, 0.0})), kFile));
+  EXPECT_TRUE(rejects(with(doc, "/bodies/body/points/nose", {{"x", 0.1}, {"y", 0.0}}), "/bodies/body/points/nose", "expected [x, y]"));
+  EXPECT_TRUE(rejects(with(doc, "/bodies/body/points/extra", json::array({0.1, 0.0, 0.0})), "/bodies/body/points/extra", "expected [x, y]"));
+  EXPECT_TRUE(rejects(with(doc, "/bodies/rear_frame/points", json::array({1, 2})), "/bodies/rear_frame/points", "expected an object"));
+  EXPECT_NO_THROW(model_from(with(doc, "/bodies/body/points/extra", json::array({0.1, 0.0})), kFile));
 }
 
 // --- Wrong types. -----------------------------------------------------------------------
@@ -132,17 +152,17 @@ TEST_P(WrongType, IsRejected) {
 
 INSTANTIATE_TEST_SUITE_P(
     Load, WrongType,
-    ::testing::Values(Case{"/bodies/0/mass", "heavy", "expected a number"}, Case{"/bodies/0/inertia", nullptr, "expected a number"},
+    ::testing::Values(Case{"/bodies/body/mass", "heavy", "expected a number"}, Case{"/bodies/body/inertia", nullptr, "expected a number"},
                       Case{"/gravity", json::array({9.81}), "expected a number"}, Case{"/bodies/0/name", 5, "expected a string"},
                       Case{"/name", false, "expected a string"}, Case{"/epj/enabled", "yes", "expected a boolean"},
-                      Case{"/stops/0/lock", 1, "expected a boolean"}, Case{"/bodies", json::object(), "expected an array"},
+                      Case{"/stops/leg_extension/lock", 1, "expected a boolean"}, Case{"/bodies", json::object(), "expected an array"},
                       Case{"/bodies/0", 5, "expected an object"}, Case{"/epj", json::array(), "expected an object"},
                       Case{"/epj/release", 3, "expected an object"}, Case{"/solver", "fast", "expected an object"},
-                      Case{"/bodies/0/com", json::array({1.0}), "expected [x, y]"},
-                      Case{"/bodies/0/com", json::array({"a", "b"}), "expected [x, y]"},
-                      Case{"/bodies/1/outline/0", json::array({0.0, "a"}), "expected [x, y]"},
-                      Case{"/bodies/1/outline/0", 5, "expected [x, y] (two numbers) or the name of a point"},
-                      Case{"/joints/0/parent_point", 3, "expected [x, y]"},
+                      Case{"/bodies/body/com", json::array({1.0}), "expected [x, y]"},
+                      Case{"/bodies/body/com", json::array({"a", "b"}), "expected [x, y]"},
+                      Case{"/bodies/rear_frame/outline/0", json::array({0.0, "a"}), "expected [x, y]"},
+                      Case{"/bodies/rear_frame/outline/0", 5, "expected [x, y] (two numbers) or the name of a point"},
+                      Case{"/joints/hip/parent_point", 3, "expected [x, y]"},
                       Case{"/ground/initial_contacts/0", 1, "expected \"body.point\""},
                       Case{"/ground/foot", "tibia", "expected \"body.point\""}));
 
@@ -156,10 +176,10 @@ TEST_P(MissingValue, IsRejected) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Load, MissingValue,
-                         ::testing::Values("/bodies", "/ground", "/ground/foot", "/bodies/0/name", "/bodies/0/mass",
-                                           "/bodies/1/inertia", "/bodies/2/com", "/epj/body", "/epj/stiffness",
-                                           "/epj/phi0", "/epj/release", "/joints/0/parent", "/joints/0/child_point",
-                                           "/couplings/0/ratio", "/torsion_springs/0/rest_angle"));
+                         ::testing::Values("/bodies", "/ground", "/ground/foot", "/bodies/0/name", "/bodies/body/mass",
+                                           "/bodies/rear_frame/inertia", "/bodies/femur/com", "/epj/body", "/epj/stiffness",
+                                           "/epj/phi0", "/epj/release", "/joints/hip/parent", "/joints/hip/child_point",
+                                           "/couplings/six_bar/ratio", "/torsion_springs/drive/rest_angle"));
 
 // --- Non-positive physical constants. ---------------------------------------------------
 
@@ -172,10 +192,10 @@ TEST_P(NotPositive, IsRejected) {
 
 INSTANTIATE_TEST_SUITE_P(
     Load, NotPositive,
-    ::testing::Values(Case{"/bodies/0/mass", 0, "must be positive"}, Case{"/bodies/2/mass", -0.01, "must be positive"},
-                      Case{"/bodies/0/inertia", 0.0, "must be positive"}, Case{"/bodies/3/inertia", -1e-6, "must be positive"},
+    ::testing::Values(Case{"/bodies/body/mass", 0, "must be positive"}, Case{"/bodies/femur/mass", -0.01, "must be positive"},
+                      Case{"/bodies/body/inertia", 0.0, "must be positive"}, Case{"/bodies/tibia/inertia", -1e-6, "must be positive"},
                       Case{"/epj/stiffness", 0, "must be positive"}, Case{"/epj/stiffness", -1566, "must be positive"},
-                      Case{"/torsion_springs/0/stiffness", 0.0, "must be positive"},
+                      Case{"/torsion_springs/drive/stiffness", 0.0, "must be positive"},
                       Case{"/epj/natural_length", 0.0, "must be positive"}, Case{"/ground/mu", 0.0, "must be positive"},
                       Case{"/epj/damping", -1.0, "must not be negative"}, Case{"/gravity", -9.81, "must not be negative"},
                       Case{"/solver/rtol", 0.0, "must be positive"}, Case{"/outputs/trajectory_step", -0.001, "must be positive"},
@@ -194,11 +214,11 @@ TEST_P(NotFinite, IsRejected) {  // as a library caller can hand them over
 
 INSTANTIATE_TEST_SUITE_P(Load, NotFinite,
                          ::testing::Values(Case{"/epj/stiffness", kInf, "must be finite"}, Case{"/epj/stiffness", -kInf, "must be finite"},
-                                           Case{"/bodies/0/mass", kNaN, "must be finite"}, Case{"/bodies/1/inertia", kInf, "must be finite"},
-                                           Case{"/gravity", kNaN, "must be finite"}, Case{"/joints/1/angle", kInf, "must be finite"},
+                                           Case{"/bodies/body/mass", kNaN, "must be finite"}, Case{"/bodies/rear_frame/inertia", kInf, "must be finite"},
+                                           Case{"/gravity", kNaN, "must be finite"}, Case{"/joints/knee/angle", kInf, "must be finite"},
                                            // a point is reported as the pair it belongs to
-                                           Case{"/bodies/0/com/1", kNaN, "must be finite", "/bodies/0/com"},
-                                           Case{"/bodies/1/outline/2/0", kInf, "must be finite", "/bodies/1/outline/2"}));
+                                           Case{"/bodies/body/com/1", kNaN, "must be finite", "/bodies/body/com"},
+                                           Case{"/bodies/rear_frame/outline/2/0", kInf, "must be finite", "/bodies/rear_frame/outline/2"}));
 
 class LiteralInFile : public ::testing::TestWithParam<const char*> {};
 
@@ -260,13 +280,13 @@ TEST(Load, AnOutlineOfTooManyVerticesIsRefusedAtOnce) {
   for (int i = 0; i < 100000; ++i) outline.push_back({0.1 * std::cos(i * 2 * M_PI / 100000), 0.015 + 0.01 * std::sin(i * 2 * M_PI / 100000)});
   doc["bodies"][0]["outline"] = outline;
   const auto t0 = std::chrono::steady_clock::now();
-  EXPECT_TRUE(throws_input_error([&] { load_model(doc, "big.json"); }, "big.json", "/bodies/0/outline", "has 100000 vertices; at most 1000"));
+  EXPECT_TRUE(throws_input_error([&] { load_model(doc, "big.json"); }, "big.json", "/bodies/body/outline", "has 100000 vertices; at most 1000"));
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.0);
   // One vertex over the limit is refused too.
   doc["bodies"][0]["outline"] = json::array();
   for (int i = 0; i < 1000; ++i) doc["bodies"][0]["outline"].push_back({0.1 * i / 999.0, 0.03});
   doc["bodies"][0]["outline"].push_back({0.1, 0.0});
-  EXPECT_TRUE(throws_input_error([&] { load_model(doc, "big.json"); }, "big.json", "/bodies/0/outline", "has 1001 vertices"));
+  EXPECT_TRUE(throws_input_error([&] { load_model(doc, "big.json"); }, "big.json", "/bodies/body/outline", "has 1001 vertices"));
 }
 
 TEST(Load, DocumentMustBeAnObject) {
@@ -338,8 +358,8 @@ TEST(Load, InitialContactListedTwiceOrOnTheFoot) {
 
 TEST(Load, UnknownBodyName) {
   const json doc = prototype_document();
-  EXPECT_TRUE(rejects(with(doc, "/joints/0/parent", "thorax"), "/joints/0/parent", "no body named 'thorax'"));
-  EXPECT_TRUE(rejects(with(doc, "/joints/1/child", "thorax"), "/joints/1/child", "no body named 'thorax'"));
+  EXPECT_TRUE(rejects(with(doc, "/joints/hip/parent", "thorax"), "/joints/hip/parent", "no body named 'thorax'"));
+  EXPECT_TRUE(rejects(with(doc, "/joints/knee/child", "thorax"), "/joints/knee/child", "no body named 'thorax'"));
   EXPECT_TRUE(rejects(with(doc, "/epj/module", "thorax"), "/epj/module", "no body named 'thorax'"));
   EXPECT_TRUE(rejects(with(doc, "/outputs/body", "thorax"), "/outputs/body", "no body named 'thorax'"));
   EXPECT_TRUE(rejects(with(doc, "/ground/foot", "leg.foot"), "/ground/foot", "no body named 'leg'"));
@@ -366,11 +386,11 @@ TEST(Load, EpjModuleOriginIsAPointOfTheBodyFrame) {
 
 TEST(Load, UnknownJointName) {
   const json doc = prototype_document();
-  EXPECT_TRUE(rejects(with(doc, "/couplings/0/driver", "ankle"), "/couplings/0/driver", "no joint named 'ankle'"));
-  EXPECT_TRUE(rejects(with(doc, "/couplings/0/joint", "ankle"), "/couplings/0/joint", "no joint named 'ankle'"));
+  EXPECT_TRUE(rejects(with(doc, "/couplings/six_bar/driver", "ankle"), "/couplings/six_bar/driver", "no joint named 'ankle'"));
+  EXPECT_TRUE(rejects(with(doc, "/couplings/six_bar/joint", "ankle"), "/couplings/six_bar/joint", "no joint named 'ankle'"));
   EXPECT_TRUE(rejects(with(doc, "/epj/release/joint", "ankle"), "/epj/release/joint", "no joint named 'ankle'"));
-  EXPECT_TRUE(rejects(with(doc, "/torsion_springs/0/joint", "ankle"), "/torsion_springs/0/joint", "no joint named 'ankle'"));
-  EXPECT_TRUE(rejects(with(doc, "/stops/0/joint", "ankle"), "/stops/0/joint", "no joint named 'ankle'"));
+  EXPECT_TRUE(rejects(with(doc, "/torsion_springs/drive/joint", "ankle"), "/torsion_springs/drive/joint", "no joint named 'ankle'"));
+  EXPECT_TRUE(rejects(with(doc, "/stops/leg_extension/joint", "ankle"), "/stops/leg_extension/joint", "no joint named 'ankle'"));
 }
 
 // A stop on the EPJ's joint (named "epj": 0 while shut, growing in its opening sense) may only
@@ -381,7 +401,7 @@ TEST(Load, AStopOnTheEpjOnlyLimitsItsOpening) {
   const std::string open_side = clockwise ? "min" : "max", switch_side = clockwise ? "max" : "min";
   const double opening = clockwise ? -0.5 : 0.5;
   const std::size_t s = doc["stops"].size();
-  const std::string at = "/stops/" + std::to_string(s);
+  const std::string at = "/stops/epj_opening";
   doc["stops"].push_back({{"name", "epj_opening"}, {"joint", "epj"}, {open_side, opening}, {"lock", false}});
   const Model m = model_from(doc, kFile);
   ASSERT_EQ(m.stops.size(), s + 1);
@@ -408,7 +428,7 @@ TEST(Load, StopNamesAreUnique) {
 
 TEST(Load, UnknownPointName) {
   const json doc = prototype_document();
-  EXPECT_TRUE(rejects(with(doc, "/joints/0/parent_point", "elbow"), "/joints/0/parent_point", "no point named 'elbow'"));
+  EXPECT_TRUE(rejects(with(doc, "/joints/hip/parent_point", "elbow"), "/joints/hip/parent_point", "no point named 'elbow'"));
   EXPECT_TRUE(rejects(with(doc, "/ground/foot", "tibia.toe"), "/ground/foot", "no point named 'toe'"));
 }
 
@@ -432,10 +452,10 @@ TEST(Load, OutlineVertexCanNameAPointOfItsBody) {
 
 TEST(Load, OutlineVertexNamesAPointOfItsOwnBody) {
   const json doc = prototype_document();
-  EXPECT_TRUE(rejects(with(doc, "/bodies/1/outline/0", "elbow"), "/bodies/1/outline/0", "has no point named 'elbow'"));
+  EXPECT_TRUE(rejects(with(doc, "/bodies/rear_frame/outline/0", "elbow"), "/bodies/rear_frame/outline/0", "has no point named 'elbow'"));
   const std::string other = doc["bodies"][0]["points"].begin().key();  // another body's point
   ASSERT_FALSE(doc["bodies"][1]["points"].contains(other));
-  EXPECT_TRUE(rejects(with(doc, "/bodies/1/outline/0", other), "/bodies/1/outline/0", "has no point named '" + other + "'"));
+  EXPECT_TRUE(rejects(with(doc, "/bodies/rear_frame/outline/0", other), "/bodies/rear_frame/outline/0", "has no point named '" + other + "'"));
 }
 
 int body_named(const json& doc, const std::string& name) {
@@ -570,7 +590,7 @@ TEST(Override, BadValuesAreReportedAgainstTheFile) {
   EXPECT_TRUE(throws_input_error([&] { load_model_file(path, {parse_override("/epj/stiffness=0", path)}); }, path,
                                  "/epj/stiffness", "must be positive"));
   EXPECT_TRUE(throws_input_error([&] { load_model_file(path, {parse_override("/bodies/0/mass=\"1\"", path)}); }, path,
-                                 "/bodies/0/mass", "expected a number"));
+                                 "/bodies/body/mass", "expected a number"));
   EXPECT_TRUE(throws_input_error([&] { load_model_file(path, {{"/epj/stiffness", kInf}}); }, path, "/epj/stiffness", "must be finite"));
   EXPECT_TRUE(throws_input_error([&] { load_model_file(path, {{"/epj/stiffnes", 1.0}}); }, path, "/epj/stiffnes", "no such value"));
 }
@@ -614,7 +634,7 @@ TEST(Override, NamedElementsResolveLikeTheirIndex) {
 TEST(Load, AMisspeltKeyIsReportedBeforeTheMissingKeyItExplains) {
   json doc = without(prototype_document(), "/bodies/0/mass");
   doc["bodies"][0]["mas"] = 0.1188;
-  EXPECT_TRUE(rejects(doc, "/bodies/0/mas", "unknown key; did you mean \"mass\"?"));
+  EXPECT_TRUE(rejects(doc, "/bodies/body/mas", "unknown key; did you mean \"mass\"?"));
   doc = without(prototype_document(), "/epj/stiffness");
   doc["epj"]["stifness"] = 1500;
   EXPECT_TRUE(rejects(doc, "/epj/stifness", "did you mean \"stiffness\"?"));
@@ -646,12 +666,12 @@ TEST(Load, NearMissIsAFewEditsOfALongEnoughKey) {
 
 TEST(Load, LoadModelExplainedNamesTheOverrideThatFails) {
   const json doc = prototype_document();
-  EXPECT_TRUE(throws_input_error([&] { (void)load_model_explained(doc, {{"/epj/stiffness", 2000.0}, {"/bodies/0/mass", -1.0}},
+  EXPECT_TRUE(throws_input_error([&] { (void)load_model_explained(doc, {{"/epj/stiffness", 2000.0}, {"/bodies/body/mass", -1.0}},
                                                                   {"--set a", "--set b"}, kFile); },
-                                 kFile, "/bodies/0/mass", "must be positive, got -1.0 (caused by --set b)"));
+                                 kFile, "/bodies/body/mass", "must be positive, got -1.0 (caused by --set b)"));
   // A failure of the model itself names no override.
   EXPECT_TRUE(throws_input_error([&] { (void)load_model_explained(with(doc, "/bodies/0/mass", -1.0), {{"/epj/stiffness", 2000.0}}, {"--set a"}, kFile); },
-                                 kFile, "/bodies/0/mass", "must be positive, got -1.0"));
+                                 kFile, "/bodies/body/mass", "must be positive, got -1.0"));
   // A model that loads loads.
   EXPECT_EQ(load_model_explained(doc, {{"/epj/stiffness", 2000.0}}, {"--set a"}, kFile).epj.stiffness, 2000.0);
 }

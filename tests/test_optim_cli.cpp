@@ -96,6 +96,30 @@ TEST(OptimCli, FailedScanPointsAreReportedNotSkipped) {
   EXPECT_NE(j.at("message").get<std::string>().find("scanned points failed"), std::string::npos);
 }
 
+// The result names its parameter by the element's name, however the study wrote it; so do the
+// trace's and a message about a parameter.
+TEST(OptimCli, AZeroCrossingWritesItsParameterByName) {
+  TempDir dir;
+  const std::string study = write_study(dir, {{"mode", "zero_crossing"},
+                                              {"param", "/torsion_springs/0/stiffness"},
+                                              {"bounds", {0.28, 0.32}},
+                                              {"output", "omega_final"},
+                                              {"scan", 2},
+                                              {"trace", {{"param", "/bodies/0/mass"}, {"values", {0.12}}}}},
+                                        {{"csv", dir.file("trace.csv")}});
+  const auto r = run_cli({"optimize", study, "--threads", "1"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j.at("param"), "/torsion_springs/drive/stiffness");
+  EXPECT_EQ(j.at("trace").at("param"), "/bodies/body/mass");
+  json twice = json::parse(slurp(study));
+  twice["optimize"]["trace"]["param"] = "/torsion_springs/drive/stiffness";
+  const std::string clash = dir.write("clash.json", twice.dump());
+  const auto refused = run_cli({"optimize", clash});
+  EXPECT_EQ(refused.exit_code, 2);
+  EXPECT_NE(refused.err.find("/torsion_springs/drive/stiffness is the parameter whose roots are traced"), std::string::npos) << refused.err;
+}
+
 // A heavier robot whose crossing lies where the EPJ does not relock but the module rests on its
 // opening stop: rigid in the air, so omega_final is defined and the root is found. Requiring a
 // relock leaves no root, and every point past the relock limit is a failed scan point.

@@ -361,7 +361,7 @@ TEST(Sweep, FailedPointsGetRowsWithTheirStatusAndMessage) {
     if (i % 3 == 1) {  // mass -1
       EXPECT_EQ(r[2], "-1");
       EXPECT_EQ(r[7], "invalid_model");
-      EXPECT_EQ(r[8], "pendulum.json: /bodies/0/mass: must be positive, got -1.0 (caused by axis 'mass' = -1.0)") << csv;
+      EXPECT_EQ(r[8], "pendulum.json: /bodies/bob/mass: must be positive, got -1.0 (caused by axis 'mass' = -1.0)") << csv;
       for (int k = 3; k <= 6; ++k) EXPECT_EQ(r[k], "nan");
     } else {
       EXPECT_EQ(r[7], "no_takeoff");
@@ -371,7 +371,7 @@ TEST(Sweep, FailedPointsGetRowsWithTheirStatusAndMessage) {
       EXPECT_GT(std::stol(r[6]), 0);
     }
   }
-  EXPECT_NE(csv.find("\"pendulum.json: /bodies/0/mass: must be positive, got -1.0 (caused by axis 'mass' = -1.0)\""), std::string::npos) << "a message with a comma is quoted";
+  EXPECT_NE(csv.find("\"pendulum.json: /bodies/bob/mass: must be positive, got -1.0 (caused by axis 'mass' = -1.0)\""), std::string::npos) << "a message with a comma is quoted";
   EXPECT_NE(err.find("statuses: no_takeoff 6, invalid_model 3\n"), std::string::npos) << err;
   EXPECT_EQ(manifest_of(dir.file("out.csv"))["statuses"], json({{"no_takeoff", 6}, {"invalid_model", 3}}));
 }
