@@ -284,11 +284,15 @@ ResumePoint find_resume_point(const Study& study, const RunOptions& opt, const s
 }
 
 // Without --resume or --overwrite, a CSV whose manifest says its run did not complete (it was
-// interrupted, killed, or is a shard of another run) is not wiped: that would lose its rows.
+// interrupted, killed, or is a shard of another run), or that has no manifest at all (nothing
+// says it is complete, or jumpsim's), is not wiped: that would lose its rows.
 void refuse_to_wipe_unfinished(const RunOptions& opt, const std::string& header) {
   const std::string mpath = manifest_path(opt.csv);
   std::error_code ec;
-  if (!fs::exists(mpath, ec) || !fs::exists(opt.csv, ec) || holds_no_rows(opt.csv, header)) return;
+  if (!fs::exists(opt.csv, ec) || holds_no_rows(opt.csv, header)) return;
+  if (!fs::exists(mpath, ec))
+    throw InputError(opt.csv, "", "has rows but no manifest (" + mpath + "), so nothing says its run is complete; start over with --overwrite "
+                                  "(--resume cannot continue it without the manifest)");
   nlohmann::json manifest;
   try {
     manifest = read_json_file(mpath);

@@ -600,6 +600,34 @@ TEST(SweepOverwrite, AnIncompleteCsvOfAnotherStudyIsRefusedToo) {
   EXPECT_EQ(slurp(s.csv()), csv);
 }
 
+TEST(SweepOverwrite, ACsvWithoutAManifestIsRefusedWithoutOverwrite) {
+  const SmallStudy s;
+  ASSERT_EQ(run({"sweep", s.study, "--threads", "2", "--quiet"}), 0);
+  const std::string reference = slurp(s.csv());
+  fs::remove(s.csv() + ".json");
+  std::string err;
+  const int code = run({"sweep", s.study, "--threads", "2"}, &err);
+  EXPECT_TRUE(one_line_error(code, err, s.csv() + ": /: ", "no manifest")) << err;
+  EXPECT_NE(err.find("start over with --overwrite"), std::string::npos) << err;
+  EXPECT_NE(err.find("--resume cannot"), std::string::npos) << err;
+  EXPECT_EQ(slurp(s.csv()), reference);  // nothing touched, no manifest made
+  EXPECT_FALSE(fs::exists(s.csv() + ".json"));
+  ASSERT_EQ(run({"sweep", s.study, "--threads", "2", "--quiet", "--overwrite"}, &err), 0) << err;
+  EXPECT_EQ(slurp(s.csv()), reference);
+  EXPECT_TRUE(manifest_of(s.csv())["completed"].get<bool>());
+}
+
+TEST(SweepOverwrite, AHeaderOnlyCsvWithoutAManifestHoldsNothingToLose) {
+  const SmallStudy s;
+  ASSERT_EQ(run({"sweep", s.study, "--threads", "2", "--quiet"}), 0);
+  const std::string reference = slurp(s.csv());
+  std::ofstream(s.csv(), std::ios::binary) << reference.substr(0, reference.find('\n') + 1);
+  fs::remove(s.csv() + ".json");
+  std::string err;
+  ASSERT_EQ(run({"sweep", s.study, "--threads", "2", "--quiet"}, &err), 0) << err;
+  EXPECT_EQ(slurp(s.csv()), reference);
+}
+
 TEST(SweepOverwrite, OverwriteStartsOver) {
   const SmallStudy s;
   ASSERT_EQ(run({"sweep", s.study, "--threads", "2", "--quiet"}), 0);

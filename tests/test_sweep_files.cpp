@@ -145,7 +145,8 @@ TEST(Files, ASecondWriterIsRefusedNamingTheFirst) {
     EXPECT_NE(r.err.find("is being written by another jumpsim (pid " + std::to_string(getpid()) + ")"), std::string::npos) << r.err;
     EXPECT_EQ(slurp(csv), "not jumpsim's\n");
   }
-  const auto r = run_cli({"sweep", study, "--out", csv, "--quiet"});  // released: it runs
+  // Released: it runs, told to write over a CSV that has no manifest.
+  const auto r = run_cli({"sweep", study, "--out", csv, "--quiet", "--overwrite"});
   EXPECT_EQ(r.exit_code, 0) << r.err;
 }
 
