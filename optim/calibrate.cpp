@@ -87,9 +87,9 @@ json cases_json(const CalibrateSpec& c) {
   return cases;
 }
 
-std::vector<std::string> target_columns(const OptimizeStudy& study) {
-  std::vector<std::string> columns;
-  for (const Target& t : study.calibrate.targets) columns.push_back(target_column(study, t));
+std::vector<HistoryColumn> target_columns(const OptimizeStudy& study) {
+  std::vector<HistoryColumn> columns;
+  for (const Target& t : study.calibrate.targets) columns.push_back({target_column(study, t)});
   return columns;
 }
 

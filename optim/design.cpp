@@ -18,11 +18,14 @@ sweep::PointValues values_of(const SearchSpec& s, const std::vector<double>& x) 
   return v;
 }
 
-// The outputs the history reports: the objective, then each constrained output once.
+// The outputs the history reports: the objective, then each constrained output once, then how
+// the EPJ ended (epj_end, relocked), as a sweep CSV reports them.
 std::vector<const sweep::OutputField*> reported_outputs(const MinimizeSpec& m) {
   std::vector<const sweep::OutputField*> out{m.objective};
   for (const Constraint& c : m.constraints)
     if (std::find(out.begin(), out.end(), c.output) == out.end()) out.push_back(c.output);
+  for (const char* outcome : {sweep::kEpjEnd, "relocked"})
+    if (const sweep::OutputField* f = sweep::find_output(outcome); std::find(out.begin(), out.end(), f) == out.end()) out.push_back(f);
   return out;
 }
 
@@ -66,8 +69,8 @@ json run_design(const OptimizeStudy& study, const RunSettings& settings) {
   ms.stop = settings.stop;
   const MinimizeReport rep = minimize(ms, problem);
 
-  std::vector<std::string> columns;
-  for (const sweep::OutputField* f : reported) columns.push_back(f->name);
+  std::vector<HistoryColumn> columns;
+  for (const sweep::OutputField* f : reported) columns.push_back({f->name, f});
   write_file(study.csv, history_csv(s, columns, rep.history));
 
   json out = {{"objective", m.objective->name},

@@ -79,13 +79,13 @@ std::string csv_line(const std::vector<std::string>& fields) {
 
 void write_file(const std::string& path, const std::string& text) { sweep::write_whole_file(path, text); }
 
-std::string history_csv(const SearchSpec& s, const std::vector<std::string>& output_columns, const std::vector<Record>& history,
+std::string history_csv(const SearchSpec& s, const std::vector<HistoryColumn>& output_columns, const std::vector<Record>& history,
                         const std::string& objective_column) {
   const bool roles = std::any_of(history.begin(), history.end(), [](const Record& rec) { return *rec.role != 0; });
   std::vector<std::string> header{"start", "evaluation"};
   if (roles) header.push_back("role");
   for (const Parameter& p : s.parameters) header.push_back(p.name);
-  for (const std::string& c : output_columns) header.push_back(c);
+  for (const HistoryColumn& c : output_columns) header.push_back(c.name);
   header.insert(header.end(), {objective_column, "status", "message"});
   std::string out = csv_line(header);
   std::vector<std::string> row;
@@ -93,8 +93,10 @@ std::string history_csv(const SearchSpec& s, const std::vector<std::string>& out
     row = {std::to_string(rec.start), std::to_string(rec.index)};
     if (roles) row.push_back(rec.role);
     for (double x : rec.x) row.push_back(format_number(x));
-    for (std::size_t i = 0; i < output_columns.size(); ++i)
-      row.push_back(i < rec.evaluation.outputs.size() ? format_number(rec.evaluation.outputs[i]) : "nan");
+    for (std::size_t i = 0; i < output_columns.size(); ++i) {
+      const double v = i < rec.evaluation.outputs.size() ? rec.evaluation.outputs[i] : NAN;
+      row.push_back(output_columns[i].field ? sweep::output_text(*output_columns[i].field, v) : format_number(v));
+    }
     row.push_back(format_number(rec.objective_seen));
     row.push_back(rec.evaluation.status);
     row.push_back(rec.evaluation.message);

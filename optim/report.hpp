@@ -29,11 +29,18 @@ std::string csv_line(const std::vector<std::string>& fields);
 // an InputError with the reason if it cannot.
 void write_file(const std::string& path, const std::string& text);
 
+// A column of a history beside the parameters: a Record's output, written as the sweep CSV
+// writes `field` (true/false, a category's name), or as a number when there is no field.
+struct HistoryColumn {
+  std::string name;
+  const sweep::OutputField* field = nullptr;
+};
+
 // The history of a search: start, evaluation, the role of each evaluation (least squares only:
-// start, trial or jacobian), every parameter, the named outputs, the objective the optimiser
-// was given (objective_column: "nlopt_objective", or "objective" for least squares), status,
+// start, trial or jacobian), every parameter, the outputs, the objective the optimiser was
+// given (objective_column: "nlopt_objective", or "objective" for least squares), status,
 // message.
-std::string history_csv(const SearchSpec& s, const std::vector<std::string>& output_columns, const std::vector<Record>& history,
+std::string history_csv(const SearchSpec& s, const std::vector<HistoryColumn>& output_columns, const std::vector<Record>& history,
                         const std::string& objective_column = "nlopt_objective");
 
 // The answer of a result JSON (run_optimize_study's), in lines for a person, numbers in the

@@ -5,6 +5,7 @@
 #include "optim/drivers.hpp"
 #include "optim/study.hpp"
 #include "support.hpp"
+#include "sweep/csv.hpp"
 #include "sweep/evaluate.hpp"
 #include "sweep/outputs.hpp"
 
@@ -245,7 +246,26 @@ TEST(OptimCli, RequireKeepsTheBestPointToOutcomesThatMeetIt) {
   ASSERT_TRUE(j.at("best").is_object()) << r.out.substr(0, 300);
   EXPECT_EQ(j["best"]["result"]["epj_end"], "relocked");
   EXPECT_EQ(j["best"]["result"]["relocked"], true);
-  EXPECT_NE(slurp(dir.file("history.csv")).find(",unmet_require,\"epj_end is on_stop, required relocked\"\n"), std::string::npos);
+  // The history says how each point's EPJ ended, as a sweep CSV does: an unmet point's
+  // outcome is the one its message names, and a point that met it relocked.
+  std::istringstream history(slurp(dir.file("history.csv")));
+  std::string line;
+  std::getline(history, line);
+  ASSERT_EQ(line, "start,evaluation,k,omega_final,epj_end,relocked,nlopt_objective,status,message");
+  std::set<std::string> statuses;
+  for (std::vector<std::string> f; std::getline(history, line);) {
+    ASSERT_TRUE(sweep::split_csv_line(line, f) && f.size() == 9) << line;
+    statuses.insert(f[7]);
+    if (f[7] == "unmet_require") {
+      EXPECT_EQ(f[8], "epj_end is " + f[4] + ", required relocked") << line;
+      EXPECT_EQ(f[5], "false") << line;
+    } else {
+      EXPECT_EQ(f[7], "ok") << line;
+      EXPECT_EQ(f[4], "relocked") << line;
+      EXPECT_EQ(f[5], "true") << line;
+    }
+  }
+  EXPECT_EQ(statuses, (std::set<std::string>{"ok", "unmet_require"}));
   EXPECT_NE(r.err.find("jumpsim optimize: best: omega_final = "), std::string::npos) << r.err;
 }
 
@@ -282,7 +302,7 @@ TEST(OptimCli, MaximiseUnderAConstraint) {
   EXPECT_FALSE(j["starts"][0].at("nlopt_result").get<std::string>().empty());
   // One history row per evaluation.
   const std::string history = slurp(dir.file("history.csv"));
-  EXPECT_EQ(history.rfind("start,evaluation,k,jump_distance,omega_final,nlopt_objective,status,message\n", 0), 0u);
+  EXPECT_EQ(history.rfind("start,evaluation,k,jump_distance,omega_final,epj_end,relocked,nlopt_objective,status,message\n", 0), 0u);
   EXPECT_EQ(std::count(history.begin(), history.end(), '\n'), j.at("evaluations").get<long>() + 1);
 }
 
