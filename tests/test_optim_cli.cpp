@@ -5,6 +5,7 @@
 #include "optim/drivers.hpp"
 #include "optim/study.hpp"
 #include "support.hpp"
+#include "sweep/csv.hpp"
 #include "sweep/evaluate.hpp"
 #include "sweep/outputs.hpp"
 
@@ -94,6 +95,30 @@ TEST(OptimCli, FailedScanPointsAreReportedNotSkipped) {
   EXPECT_GT(failed, 0);
   EXPECT_EQ(j.at("failed_scan_points").get<int>(), failed);
   EXPECT_NE(j.at("message").get<std::string>().find("scanned points failed"), std::string::npos);
+}
+
+// The result names its parameter by the element's name, however the study wrote it; so do the
+// trace's and a message about a parameter.
+TEST(OptimCli, AZeroCrossingWritesItsParameterByName) {
+  TempDir dir;
+  const std::string study = write_study(dir, {{"mode", "zero_crossing"},
+                                              {"param", "/torsion_springs/0/stiffness"},
+                                              {"bounds", {0.28, 0.32}},
+                                              {"output", "omega_final"},
+                                              {"scan", 2},
+                                              {"trace", {{"param", "/bodies/0/mass"}, {"values", {0.12}}}}},
+                                        {{"csv", dir.file("trace.csv")}});
+  const auto r = run_cli({"optimize", study, "--threads", "1"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j.at("param"), "/torsion_springs/drive/stiffness");
+  EXPECT_EQ(j.at("trace").at("param"), "/bodies/body/mass");
+  json twice = json::parse(slurp(study));
+  twice["optimize"]["trace"]["param"] = "/torsion_springs/drive/stiffness";
+  const std::string clash = dir.write("clash.json", twice.dump());
+  const auto refused = run_cli({"optimize", clash});
+  EXPECT_EQ(refused.exit_code, 2);
+  EXPECT_NE(refused.err.find("/torsion_springs/drive/stiffness is the parameter whose roots are traced"), std::string::npos) << refused.err;
 }
 
 // A heavier robot whose crossing lies where the EPJ does not relock but the module rests on its
@@ -221,7 +246,26 @@ TEST(OptimCli, RequireKeepsTheBestPointToOutcomesThatMeetIt) {
   ASSERT_TRUE(j.at("best").is_object()) << r.out.substr(0, 300);
   EXPECT_EQ(j["best"]["result"]["epj_end"], "relocked");
   EXPECT_EQ(j["best"]["result"]["relocked"], true);
-  EXPECT_NE(slurp(dir.file("history.csv")).find(",unmet_require,\"epj_end is on_stop, required relocked\"\n"), std::string::npos);
+  // The history says how each point's EPJ ended, as a sweep CSV does: an unmet point's
+  // outcome is the one its message names, and a point that met it relocked.
+  std::istringstream history(slurp(dir.file("history.csv")));
+  std::string line;
+  std::getline(history, line);
+  ASSERT_EQ(line, "start,evaluation,k,omega_final,epj_end,relocked,nlopt_objective,status,message");
+  std::set<std::string> statuses;
+  for (std::vector<std::string> f; std::getline(history, line);) {
+    ASSERT_TRUE(sweep::split_csv_line(line, f) && f.size() == 9) << line;
+    statuses.insert(f[7]);
+    if (f[7] == "unmet_require") {
+      EXPECT_EQ(f[8], "epj_end is " + f[4] + ", required relocked") << line;
+      EXPECT_EQ(f[5], "false") << line;
+    } else {
+      EXPECT_EQ(f[7], "ok") << line;
+      EXPECT_EQ(f[4], "relocked") << line;
+      EXPECT_EQ(f[5], "true") << line;
+    }
+  }
+  EXPECT_EQ(statuses, (std::set<std::string>{"ok", "unmet_require"}));
   EXPECT_NE(r.err.find("jumpsim optimize: best: omega_final = "), std::string::npos) << r.err;
 }
 
@@ -258,7 +302,7 @@ TEST(OptimCli, MaximiseUnderAConstraint) {
   EXPECT_FALSE(j["starts"][0].at("nlopt_result").get<std::string>().empty());
   // One history row per evaluation.
   const std::string history = slurp(dir.file("history.csv"));
-  EXPECT_EQ(history.rfind("start,evaluation,k,jump_distance,omega_final,nlopt_objective,status,message\n", 0), 0u);
+  EXPECT_EQ(history.rfind("start,evaluation,k,jump_distance,omega_final,epj_end,relocked,nlopt_objective,status,message\n", 0), 0u);
   EXPECT_EQ(std::count(history.begin(), history.end(), '\n'), j.at("evaluations").get<long>() + 1);
 }
 

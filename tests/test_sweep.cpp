@@ -361,7 +361,7 @@ TEST(Sweep, FailedPointsGetRowsWithTheirStatusAndMessage) {
     if (i % 3 == 1) {  // mass -1
       EXPECT_EQ(r[2], "-1");
       EXPECT_EQ(r[7], "invalid_model");
-      EXPECT_EQ(r[8], "pendulum.json: /bodies/0/mass: must be positive, got -1.0 (caused by axis 'mass' = -1.0)") << csv;
+      EXPECT_EQ(r[8], "pendulum.json: /bodies/bob/mass: must be positive, got -1.0 (caused by axis 'mass' = -1.0)") << csv;
       for (int k = 3; k <= 6; ++k) EXPECT_EQ(r[k], "nan");
     } else {
       EXPECT_EQ(r[7], "no_takeoff");
@@ -371,7 +371,7 @@ TEST(Sweep, FailedPointsGetRowsWithTheirStatusAndMessage) {
       EXPECT_GT(std::stol(r[6]), 0);
     }
   }
-  EXPECT_NE(csv.find("\"pendulum.json: /bodies/0/mass: must be positive, got -1.0 (caused by axis 'mass' = -1.0)\""), std::string::npos) << "a message with a comma is quoted";
+  EXPECT_NE(csv.find("\"pendulum.json: /bodies/bob/mass: must be positive, got -1.0 (caused by axis 'mass' = -1.0)\""), std::string::npos) << "a message with a comma is quoted";
   EXPECT_NE(err.find("statuses: no_takeoff 6, invalid_model 3\n"), std::string::npos) << err;
   EXPECT_EQ(manifest_of(dir.file("out.csv"))["statuses"], json({{"no_takeoff", 6}, {"invalid_model", 3}}));
 }
@@ -598,6 +598,34 @@ TEST(SweepOverwrite, AnIncompleteCsvOfAnotherStudyIsRefusedToo) {
   std::string err;
   EXPECT_TRUE(one_line_error(run({"sweep", s.other, "--threads", "2", "--out", s.csv()}, &err), err, s.csv() + ": /: ", "incomplete run"));
   EXPECT_EQ(slurp(s.csv()), csv);
+}
+
+TEST(SweepOverwrite, ACsvWithoutAManifestIsRefusedWithoutOverwrite) {
+  const SmallStudy s;
+  ASSERT_EQ(run({"sweep", s.study, "--threads", "2", "--quiet"}), 0);
+  const std::string reference = slurp(s.csv());
+  fs::remove(s.csv() + ".json");
+  std::string err;
+  const int code = run({"sweep", s.study, "--threads", "2"}, &err);
+  EXPECT_TRUE(one_line_error(code, err, s.csv() + ": /: ", "no manifest")) << err;
+  EXPECT_NE(err.find("start over with --overwrite"), std::string::npos) << err;
+  EXPECT_NE(err.find("--resume cannot"), std::string::npos) << err;
+  EXPECT_EQ(slurp(s.csv()), reference);  // nothing touched, no manifest made
+  EXPECT_FALSE(fs::exists(s.csv() + ".json"));
+  ASSERT_EQ(run({"sweep", s.study, "--threads", "2", "--quiet", "--overwrite"}, &err), 0) << err;
+  EXPECT_EQ(slurp(s.csv()), reference);
+  EXPECT_TRUE(manifest_of(s.csv())["completed"].get<bool>());
+}
+
+TEST(SweepOverwrite, AHeaderOnlyCsvWithoutAManifestHoldsNothingToLose) {
+  const SmallStudy s;
+  ASSERT_EQ(run({"sweep", s.study, "--threads", "2", "--quiet"}), 0);
+  const std::string reference = slurp(s.csv());
+  std::ofstream(s.csv(), std::ios::binary) << reference.substr(0, reference.find('\n') + 1);
+  fs::remove(s.csv() + ".json");
+  std::string err;
+  ASSERT_EQ(run({"sweep", s.study, "--threads", "2", "--quiet"}, &err), 0) << err;
+  EXPECT_EQ(slurp(s.csv()), reference);
 }
 
 TEST(SweepOverwrite, OverwriteStartsOver) {
