@@ -56,6 +56,7 @@ DISPLAY = {"rad/s": (1.0, "rad/s", 3), "m_height": (100.0, "cm", 2), "m_distance
 # Trend criteria (the paper's words made numeric).
 OMEGA_TOL = 0.05        # rad/s: the table's omega tolerance, the noise allowed in "rises"/"falls"
 DISTANCE_TOL = 0.02     # m: the table's distance tolerance, for "grows"
+C_ON_OUTLINE_TOL = 1e-4  # m: how far outside its module's outline the spring's end C may lie (check 5)
 HEIGHT_CENTRE, HEIGHT_HALF = 0.49, 0.01   # m: "about 49 cm" = 49 cm +- 1 cm (twice the height tolerance)
 LITTLE_RATIO = 0.10     # "little": the no-EPJ spread at most 10 % of the EPJ spread over the same sweep
 CHECK_POINTS = 5        # evenly spaced points of each series re-simulated by the test (plus extremes)
@@ -631,6 +632,17 @@ def distance_to_polygon(p, poly):
     return 0.0 if inside else best
 
 
+def edge_distance(p, poly):
+    """The distance from p to the polygon's nearest edge, inside or outside."""
+    best = math.inf
+    for i in range(len(poly)):
+        a, b = poly[i], poly[(i + 1) % len(poly)]
+        ex, ey = b[0] - a[0], b[1] - a[1]
+        t = max(0.0, min(1.0, ((p[0] - a[0]) * ex + (p[1] - a[1]) * ey) / (ex * ex + ey * ey or 1.0)))
+        best = min(best, math.hypot(p[0] - a[0] - t * ex, p[1] - a[1] - t * ey))
+    return best
+
+
 def aerial_model(model, run, rows):
     """The paper's aerial model (its Eqs. 1-6) from jumpsim's state at take-off.
 
@@ -750,13 +762,18 @@ def mechanism_checks(model, run, rows):
         f"at {1e3 * t_rel:.3f} ms, {100 * frac:.0f} % of the stance" if frac is not None else "never released",
         frac is not None and frac <= 0.2)
     module = next((b for b in model["bodies"] if b["name"] == epj.get("module")), None)
-    if module and module.get("outline"):
-        pts = module.get("points") or {}
-        poly = [pts[v] if isinstance(v, str) else v for v in module["outline"]]
-        c = point_c(epj)
-        arm = distance_to_polygon(c, poly)
-        add("spring end C on its body", "C on the module's outline, or on a stated arm",
-            "on the outline" if arm == 0 else f"{mm(arm)} outside the outline: an arm of that length", arm == 0)
+    pts = (module or {}).get("points") or {}
+    poly = [pts[v] if isinstance(v, str) else v for v in (module or {}).get("outline") or []]
+    c = point_c(epj)
+    if len(poly) >= 3:
+        outside = distance_to_polygon(c, poly)
+        where = (f"inside the outline, {mm(edge_distance(c, poly))} from its edge" if outside == 0 else
+                 f"{mm(outside)} outside the outline: the module needs an arm of that length")
+        holds = outside <= C_ON_OUTLINE_TOL
+    else:
+        where, holds = "the module has no outline polygon", False
+    add("spring end C on its body", f"C on the module's outline (its arm included), within {C_ON_OUTLINE_TOL * 1e3:g} mm",
+        f"{where}; C is {mm(epj.get('l_oc'))} from O", holds)
     return checks
 
 
@@ -910,6 +927,22 @@ def inertia_text(rows):
     return "\n".join(lines)
 
 
+PAPER_MASSES = {"total": 0.15226, "body": 0.1188, "leg": 0.03346}  # kg, the paper's Sec. III
+
+
+def mass_text(model):
+    """The model's masses against the paper's: the total, the EPJ's body, and the rest (the leg module)."""
+    masses = {b.get("name"): float(b.get("mass", 0)) for b in model.get("bodies", [])}
+    body = (model.get("epj") or {}).get("body")
+    if body not in masses:
+        return "No EPJ body: the masses are not compared with the paper's."
+    ours = {"total": sum(masses.values()), "body": masses[body], "leg": sum(v for k, v in masses.items() if k != body)}
+    same = all(abs(ours[k] - PAPER_MASSES[k]) <= 5e-6 for k in ours)
+    parts = ", ".join(f"{k} {1000 * ours[k]:.2f} g (paper {1000 * PAPER_MASSES[k]:.2f} g)" for k in ("total", "body", "leg"))
+    return (f"Masses: {parts}; the leg module is every body but `{body}`. " +
+            ("They are the paper's." if same else "**They are not the paper's.**"))
+
+
 def md_table(header, rows):
     out = ["| " + " | ".join(header) + " |", "|" + "|".join(" --- " for _ in header) + "|"]
     out += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
@@ -1000,6 +1033,8 @@ def write_md(path, ctx):
     L.append("## Are the inertias realisable?")
     L.append("")
     L.append(inertia_text(ctx["inertias"]))
+    L.append("")
+    L.append(mass_text(model))
     L.append("")
 
     L.append("## The EPJ's mechanism against the paper's")

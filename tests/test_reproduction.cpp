@@ -40,6 +40,7 @@ constexpr double kOneJumpRel = 1e-6;   // outputs of one jump, relative ...
 constexpr double kOneJumpAbs = 1e-9;   // ... with this absolute floor (values near zero)
 constexpr double kZeroRel = 1e-4;      // zero crossings, relative
 constexpr int kWindowScan = 5;         // scan points in the window around a committed root
+constexpr double kCOnOutline = 1e-4;   // m: how far outside its module's outline C may lie (report.py's C_ON_OUTLINE_TOL)
 const char* const kRerun = " (if the change is intended, re-run scripts/reproduce.sh and commit docs/)";
 
 const json& report() {
@@ -110,7 +111,7 @@ std::map<std::string, bool> mechanism_verdicts(const Model& m, const Result& r) 
   v["relocks while closing"] = relocked;
   v["no EPJ stop"] = !stop_hit;
   v["release"] = std::isfinite(r.t_release) && r.t_release <= 0.2 * r.t_takeoff;
-  v["spring end C on its body"] = r.epj_arm == 0;
+  v["spring end C on its body"] = m.bodies[e.module].outline.size() >= 3 && r.epj_arm <= kCOnOutline;
   return v;
 }
 
@@ -130,18 +131,45 @@ TEST(Reproduction, TheMechanismChecksAreWhatTheJumpGives) {
 
 // Issue 19: the prototype's EPJ works as the paper describes it (Sec. II-A): released at the start
 // of the jump, opened while its spring is stretched, pulled shut by the spring in the air, where the
-// switch relocks. Each of those checks of the report's mechanism section (issue 19's checks 1-3) must
-// hold on a fresh jump; where the spring's end C sits (check 5) is reported, not required here.
+// switch relocks, with the spring's end C on the rear frame. Each of those checks of the report's
+// mechanism section (issue 19's checks 1-3 and 5) must hold on a fresh jump.
 TEST(Reproduction, ThePrototypesEpjWorksAsThePapersDoes) {
   const Model m = load_model(test::prototype_document(), "prototype.json");
   const Result r = simulate(m);
   ASSERT_EQ(r.status, Status::ok) << r.message;
   const std::map<std::string, bool> verdict = mechanism_verdicts(m, r);
   for (const char* name : {"tension", "widest opening", "open in the air", "widest in the air", "relocks while closing",
-                           "no EPJ stop", "release"})
+                           "no EPJ stop", "release", "spring end C on its body"})
     EXPECT_TRUE(verdict.at(name)) << name;
   EXPECT_GT(r.epj_preload, 0) << "the spring is in tension while shut";
   EXPECT_GE(r.t_relock - r.t_takeoff, 0.010);
+}
+
+// Issue 19's check 5: the rear frame carries the spring's end C, on the lever arm of its outline.
+// The check fails when C is moved off the arm (a longer OC) or the arm is taken away (the rear
+// frame's 20 x 18 mm box alone, the outline before the arm).
+TEST(Reproduction, TheRearFrameCarriesTheSpringsEndCOnItsOutline) {
+  const json doc = test::prototype_document();
+  ASSERT_EQ(doc.at("bodies").at(1).at("name"), "rear_frame");
+  const auto verdict = [](const json& d) {
+    const Model m = load_model(d, "prototype.json");
+    const Result r = simulate(m);
+    EXPECT_EQ(r.epj_arm, epj_c_outside_module(m));
+    return mechanism_verdicts(m, r).at("spring end C on its body");
+  };
+  const Model m = load_model(doc, "prototype.json");
+  EXPECT_LE(epj_c_outside_module(m), kCOnOutline);
+  EXPECT_TRUE(verdict(doc));
+
+  const double l_oc = doc.at("epj").at("l_oc");
+  EXPECT_GT(epj_c_outside_module(load_model(test::with(doc, "/epj/l_oc", l_oc + 0.005), "prototype.json")), 0.002);
+  EXPECT_FALSE(verdict(test::with(doc, "/epj/l_oc", l_oc + 0.005)));
+
+  const json box = json::array({json::array({-0.004, -0.004}), json::array({0.016, -0.004}), json::array({0.016, 0.014}),
+                                json::array({-0.004, 0.014})});
+  const json without_arm = test::with(doc, "/bodies/1/outline", box);
+  EXPECT_GT(epj_c_outside_module(load_model(without_arm, "prototype.json")), 0.02);
+  EXPECT_FALSE(verdict(without_arm));
 }
 
 // At each of the paper's three zero crossings (one value moved from the baseline) the EPJ reaches
