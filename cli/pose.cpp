@@ -90,6 +90,16 @@ void print_pose_text(std::ostream& out, const Model& m) {
   for (const json& j : p["joints"])
     out << "  joint " << j["name"].get<std::string>() << " at " << mm(j["at"]) << ", angle " << std::fixed << std::setprecision(2)
         << j["angle"].get<double>() * 180.0 / M_PI << " deg\n";
+  if (!p["epj"].is_null()) {
+    const double outside = epj_c_outside_module(m);
+    std::ostringstream where;
+    where << std::fixed << std::setprecision(2);
+    const std::string module = p["epj"]["module"];
+    if (outside > 0) where << outside * 1e3 << " mm outside the outline of " << module;
+    else where << "on " << module << " (on or inside its outline)";
+    out << "  EPJ spring ends: C " << mm(p["epj"]["C"]) << " " << where.str() << ", D "
+        << mm(p["epj"]["D"]) << " on " << p["epj"]["body"].get<std::string>() << "\n";
+  }
   if (!p["epj"].is_null())
     out << "  EPJ spring: length " << std::setprecision(2) << p["epj"]["spring_length"].get<double>() * 1e3 << " mm (natural "
         << p["epj"]["natural_length"].get<double>() * 1e3 << " mm), phi " << p["epj"]["phi"].get<double>() * 180.0 / M_PI << " deg\n";

@@ -105,6 +105,12 @@ TEST(CliPose, PoseTextNamesEveryBodyAndJoint) {
   ASSERT_EQ(r.exit_code, 0) << describe(r);
   for (const char* name : {"body", "rear_frame", "femur", "tibia", "joint hip", "joint knee", "joint epj", "EPJ spring"})
     EXPECT_NE(r.out.find(name), std::string::npos) << name << " in " << r.out;
+  // Where the spring's end C sits: on the rear frame's arm, or off it when OC is longer.
+  EXPECT_NE(r.out.find("EPJ spring ends: C ("), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("on rear_frame (on or inside its outline), D ("), std::string::npos) << r.out;
+  const CliResult off = run_cli({"validate", "--pose", model, "--set", "/epj/l_oc=0.045"});
+  ASSERT_EQ(off.exit_code, 0) << describe(off);
+  EXPECT_NE(off.out.find(" mm outside the outline of rear_frame, D ("), std::string::npos) << off.out;
 }
 
 TEST(CliPose, ValidateChecksStudies) {
