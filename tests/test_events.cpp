@@ -227,7 +227,7 @@ TEST(Events, ADisarmedLowestDistanceHasNoClosestApproach) {
 }
 
 // The prototype at its start (the nose on the ground, the EPJ shut, the foot pinned): six root
-// functions for its 17 guards, none of which can be zero there, and the closest approaches
+// functions for its 20 guards, none of which can be zero there, and the closest approaches
 // of its two slots of distances.
 TEST(Events, ThePrototypesStanceHasSixRootFunctions) {
   const Model m = model_from(test::prototype_document());
@@ -235,7 +235,7 @@ TEST(Events, ThePrototypesStanceHasSixRootFunctions) {
   HybridState h;
   rearm_guards(ws, h, m.initial_q);
   const GuardTable gt = guard_table(m);
-  ASSERT_EQ(gt.count, 17);
+  ASSERT_EQ(gt.count, 20);  // the EPJ, 13 contacts (3 on the rear frame's arm), 2 stops, foot, 2 slips, apex
   RootSlots slots;
   list_root_slots(ws, h, slots);
   ASSERT_EQ(slots.guard_slots(), 6);  // EPJ trigger, heights, the nose's force, free stops, foot, slips
