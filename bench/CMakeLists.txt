@@ -13,3 +13,7 @@ if(TARGET jumpsim_optim)
   target_link_libraries(bench_optim PRIVATE jumpsim_optim jumpsim_sweep jumpsim_core benchmark::benchmark)
   target_compile_definitions(bench_optim PRIVATE JUMPSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 endif()
+
+add_executable(bench_integrators bench_integrators.cpp)
+target_link_libraries(bench_integrators PRIVATE jumpsim_core benchmark::benchmark SUNDIALS::arkode_shared SUNDIALS::nvecserial_shared)
+target_compile_definitions(bench_integrators PRIVATE JUMPSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

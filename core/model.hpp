@@ -144,14 +144,16 @@ struct SolverSettings {
   // The accuracy that matters is absolute: a position error of 1e-10 m means the same on a
   // 5 cm leg in stance as on a body 1 m down the flight, and an angle of 2 rad is no reason to
   // resolve it 20 times more coarsely than one of 0.1 rad. So the error is controlled by the
-  // absolute tolerances and rtol is only a floor far below them. Over 5 variants of the
-  // calibrated prototype (EPJ at 500..2000 N/m, and without) omega_final is within 4.5e-7 rad/s
-  // of a 1e-4-scale run in 146 right-hand sides on average; rtol 2e-10 with atol 1e-10 m (which
-  // let the angles drift at 4e-10) and the convergence coefficient 0.1 took 217 and were off by
-  // 1.9e-6. (On the previous fit: 3e-9 in 127 against 7e-7 in 214.)
-  double rtol = 1e-12;
-  double atol_position = 3e-11;  // m and rad
-  double atol_velocity = 1e-8;   // m/s and rad/s
+  // absolute tolerances and rtol is only a floor far below them. They bound the integrator's
+  // estimate of each step's local error. Dormand-Prince's estimate is that of its embedded
+  // 4th-order solution while it carries on with the 5th-order one, so its error is far below
+  // them: at these defaults (10x CVODE's former ones) omega_final of the prototype's variants
+  // is within 1e-8 rad/s of a converged run (OmegaFinalIsWithin1e7OfTheTightReference); at
+  // 100x, a backward flip with the module on a stop was 4e-7 off. CVODE's Adams estimates the
+  // error of the solution it keeps and needs tolerances 10 to 100 times tighter for as much.
+  double rtol = 1e-11;
+  double atol_position = 3e-10;  // m and rad
+  double atol_velocity = 1e-7;   // m/s and rad/s
   // CVODE's safety factor on the corrector's convergence test (CVodeSetNonlinConvCoef; its own
   // default is 0.1). At 1 the fixed-point corrector stops once its change is within the local
   // error tolerance, which is nearly always after one iteration, so an Adams step costs one

@@ -615,6 +615,10 @@ const PrototypeRun& prototype_run(const PrototypeCase& c, double tolerance_scale
   for (const Variant& v : variants())
     if (v.name == c.variant) pr.defined = v.apply(doc);
   doc["solver"]["method"] = c.method;
+  // Adams needs tolerances 10 to 100x tighter than Dormand-Prince's for the same accuracy
+  // (SolverSettings).
+  if (c.method == "adams")
+    for (const char* key : {"rtol", "atol_position", "atol_velocity"}) doc["solver"][key] = 0.01 * doc["solver"][key].get<double>();
   if (pr.defined) {
     pr.model = std::make_shared<const Model>(model_from(doc, "prototype[" + c.name() + "]"));
     pr.out = run_with_trajectory(*pr.model, tolerance_scale);
@@ -984,7 +988,7 @@ TEST_P(Prototype, OmegaFinalConvergesWithTheTolerances) {
 // method.
 TEST_P(Prototype, OmegaFinalIsWithin1e7OfTheTightReference) {
   const Result& a = result();
-  const Result& reference = prototype_run({GetParam().variant, "adams"}, 0.01).out.result;
+  const Result& reference = prototype_run({GetParam().variant, "adams"}, 0.01).out.result;  // 1e-4 x the model's
   if (std::isnan(a.omega_final) && std::isnan(reference.omega_final)) GTEST_SKIP() << "no rigid flight: " << describe();
   ASSERT_TRUE(std::isfinite(a.omega_final) && std::isfinite(reference.omega_final)) << describe();
   RecordProperty("omega_final_error", format_number(std::abs(a.omega_final - reference.omega_final)));
@@ -1181,10 +1185,14 @@ TEST(Simulate, TheStepLimitsEndARunAsATimeout) {
   EXPECT_NE(total.message.find("solver.max_total_steps"), std::string::npos) << total.message;
   // A geometry that makes CVODE creep (an OD of 1e12 m: steps of ~1e-19 s) ends at the limit
   // instead of running for ever.
+  json adams = test::with(test::compression_prototype_document(), "/solver/method", "adams");
+  for (const char* key : {"rtol", "atol_position", "atol_velocity"})  // Adams' tolerances for the same accuracy
+    adams["solver"][key] = 0.01 * adams["solver"][key].get<double>();
   const json creeping = test::with(test::compression_prototype_document(), "/epj/l_od", 1e12);
-  const Result creep = simulate(model_from(test::with(creeping, "/solver/method", "adams")));
+  const Result creep = simulate(model_from(test::with(adams, "/epj/l_od", 1e12)));
   EXPECT_EQ(creep.status, Status::timeout);
-  EXPECT_LE(creep.steps, 200000 + plain.steps);  // the limit in the creeping phase, the phases before it
+  // The limit in the creeping phase, and at most the whole jump's steps for the phases before it.
+  EXPECT_LE(creep.steps, 200000 + simulate(model_from(adams)).steps);
   // Dormand-Prince does not creep: its step falls to rounding at once and the run fails, saying so.
   const Result stalled = simulate(model_from(test::with(creeping, "/solver/method", "dopri5")));
   EXPECT_EQ(stalled.status, Status::solver_failure);
