@@ -767,8 +767,12 @@ def mechanism_checks(model, run, rows):
     c = point_c(epj)
     if len(poly) >= 3:
         outside = distance_to_polygon(c, poly)
-        where = (f"inside the outline, {mm(edge_distance(c, poly))} from its edge" if outside == 0 else
-                 f"{mm(outside)} outside the outline: the module needs an arm of that length")
+        if outside == 0:
+            where = f"inside the outline, {mm(edge_distance(c, poly))} from its edge"
+        elif outside <= C_ON_OUTLINE_TOL:
+            where = f"on the outline's edge ({1e6 * outside:.1f} um outside it)"
+        else:
+            where = f"{mm(outside)} outside the outline: the module needs an arm of that length"
         holds = outside <= C_ON_OUTLINE_TOL
     else:
         where, holds = "the module has no outline polygon", False
