@@ -1210,8 +1210,9 @@ EXPLANATION = """Why (hand-written; the numbers it rests on are in the tables ab
   from the other side: with both mechanisms' rates positive or near zero at take-off, Eqs. 4-6 conserve
   J_A omega_A + J_B omega_B and cannot end at -0.37 rad/s. The fit keeps the mechanism and pays with the
   leg's rate row. Weighting that row 100 times more in `configs/calibrate_prototype.json` (the only change,
-  from the committed prototype) moved the leg's take-off rate only from -5.6 to -2.4 rad/s, while the EPJ's
-  opening fell below 5 deg, its spring went nearly slack and the rigid robot's rows left their tolerances.
+  from the committed prototype, 5,120 simulations) moved the leg's take-off rate only from -4.5 to -2.3 rad/s,
+  while the EPJ's opening fell to 4.1 deg, its spring's tension to 0.30 N and the rigid robot's omega_final to
+  -2.39 rad/s against the paper's -3.46 (objective 109,701 against the committed fit's 1,286).
 - **The stiffness trend has the other sign.** A tension spring resists the opening: the stiffer it is, the less
   the EPJ opens in stance and the closer the robot comes to the rigid one, so omega_final falls with the
   stiffness (Fig. 5 above). The paper has it rise through zero at 1566 N/m to a backward flip above it, which
@@ -1224,6 +1225,11 @@ EXPLANATION = """Why (hand-written; the numbers it rests on are in the tables ab
   the robot lands) and the switch never relocks (the sweep table beside the mechanism checks). The paper's
   Fig. 4 shows the EPJ working over the whole 20-60 mm range; a spring stiff enough to hold the far positions
   shut would be rigid at the baseline.
+- **The joint-y trend's one step against it is that boundary.** Below y = 0.5 mm the module ends on its 1 rad
+  stop and the robot flies rigid in that opened shape, whose inertia is larger than the relocked robot's
+  (at y = 0: 2.03e-4 kg m^2 from angular_momentum_takeoff / omega_final, against 1.73e-4 relocked at 0.5 mm), so
+  the angular momentum it takes off with gives it a smaller rate: omega_final steps up by 0.13 rad/s where the
+  relock begins (`results/sweep_joint_y.csv`, its `epj_end` column) and falls with y on either side.
 - **Moving O moves only the axis (`epj.module_origin`).** The paper's Fig. 4 has the joint position change
   omega_final little without the EPJ. If moving O moves the rear frame, the leg and the foot (jumpsim's default),
   the rigid robot itself changes: a small shift of the foot across the thrust line changes its spin a lot.
