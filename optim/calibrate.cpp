@@ -87,10 +87,21 @@ json cases_json(const CalibrateSpec& c) {
   return cases;
 }
 
+// The history's output columns: each target's output, then how each case's EPJ ended.
 std::vector<HistoryColumn> target_columns(const OptimizeStudy& study) {
   std::vector<HistoryColumn> columns;
   for (const Target& t : study.calibrate.targets) columns.push_back({target_column(study, t)});
+  const sweep::OutputField* epj_end = sweep::find_output(sweep::kEpjEnd);
+  const std::vector<Case>& cases = study.calibrate.cases;
+  for (const Case& c : cases)
+    columns.push_back({cases.size() > 1 ? c.name + "." + epj_end->name : std::string(epj_end->name), epj_end});
   return columns;
+}
+
+// Each case's epj_end, for the history's last columns (target_columns).
+void append_case_outcomes(const std::vector<sweep::PointResult>& results, std::vector<double>& outputs) {
+  const sweep::OutputField* epj_end = sweep::find_output(sweep::kEpjEnd);
+  for (const sweep::PointResult& r : results) outputs.push_back(r.simulated ? epj_end->get(r.result) : NAN);
 }
 
 // The fitted point simulated once more: its residual table, case statuses and the fitted
@@ -141,6 +152,7 @@ json run_calibrate_nlopt(const OptimizeStudy& study, const RunSettings& settings
       e.outputs.push_back(f.value);
       e.objective += f.weighted_square;
     }
+    append_case_outcomes(results, e.outputs);
     return e;
   };
   MinimizeSettings ms;
@@ -245,6 +257,7 @@ json run_calibrate_least_squares(const OptimizeStudy& study, const RunSettings& 
         e.outputs.push_back(fits[i].value);
         e.residuals.push_back(std::sqrt(c.targets[i].weight) * fits[i].residual);
       }
+      append_case_outcomes(results, e.outputs);
     }
     return out;
   };

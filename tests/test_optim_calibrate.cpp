@@ -142,6 +142,11 @@ TEST(Calibrate, LeastSquaresRecoversKnownParametersWithABoundActive) {
   EXPECT_EQ(history.rfind("start,evaluation,role,k,drive,y,", 0), 0u);
   EXPECT_NE(history.find(",jacobian,"), std::string::npos);
   EXPECT_EQ(static_cast<long>(std::count(history.begin(), history.end(), '\n')) - 1, j.at("evaluations").get<long>());
+  // After the targets' outputs, how each case's EPJ ended: "on" relocks, "off" never opens.
+  const std::string header = history.substr(0, history.find('\n'));
+  EXPECT_NE(header.find(",on.epj_end,off.epj_end,objective,status,message"), std::string::npos) << header;
+  const std::string first_row = history.substr(header.size() + 1, history.find('\n', header.size() + 1) - header.size() - 1);
+  EXPECT_NE(first_row.find(",relocked,shut,"), std::string::npos) << first_row;
   EXPECT_EQ(j.at("simulations").get<long>(), 2 * j.at("evaluations").get<long>() + 2);
 }
 
