@@ -377,15 +377,18 @@ def panel_stance(ax, traj, geo, args):
         if pts.size:
             pad = 0.06 * max(np.ptp(pts[:, 0]), np.ptp(pts[:, 1])) + 2
             ax.set_xlim(pts[:, 0].min() - pad, pts[:, 0].max() + pad)
-            ax.set_ylim(min(-3, pts[:, 1].min() - pad), pts[:, 1].max() + pad)
+            lo, hi = min(-3, pts[:, 1].min() - pad), pts[:, 1].max() + pad
+            # Headroom above the robot for the caption and the legend, so that neither covers it.
+            ax.set_ylim(lo, hi + 0.3 * (hi - lo))
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
     what = (f"t = 0 to take-off at {t1 * 1000:.1f} ms, {len(rows)} poses" if traj.t_takeoff is not None
             else "no take-off")
-    ax.text(0.02, 0.97, what, transform=ax.transAxes, fontsize=7, va="top")
+    ax.text(0.98, 0.02, what, transform=ax.transAxes, fontsize=7, ha="right", va="bottom",
+            bbox=dict(boxstyle="round,pad=0.2", facecolor="white", edgecolor="none", alpha=0.85))
     if tr:
-        ax.legend(loc="upper right", fontsize=6.5, framealpha=0.85, ncol=1 if len(tr) <= 5 else 2)
+        ax.legend(loc="upper right", fontsize=6.5, framealpha=0.85, ncol=3, columnspacing=1.0, handlelength=1.5)
 
 
 def omega_bodies(traj, geo, args):
@@ -596,7 +599,9 @@ def panel_epj(ax_phi, ax_len, traj, geo, tmax):
     if phi0 is not None:
         ax_phi.axhline(phi0, color="black", linestyle="--", linewidth=0.9, label=f"φ0 = {phi0:.2f}° (shut)")
     ax_phi.set_ylabel("φ (deg)")
-    ax_phi.legend(loc="upper left", fontsize=6.5, framealpha=0.85)
+    lo, hi = ax_phi.get_ylim()
+    ax_phi.set_ylim(lo, hi + 0.45 * (hi - lo))  # headroom: the legend above the curve
+    ax_phi.legend(loc="upper right", fontsize=6.5, framealpha=0.85, ncol=3, columnspacing=1.0, handlelength=1.5)
     ax_phi.tick_params(labelbottom=True, labelsize=7)
     ax_len.plot(t_ms, length, color="#2ca02c", linewidth=1.6, label="spring length L")
     if geo.natural_length is not None:
