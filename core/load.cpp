@@ -5,10 +5,12 @@
 #include "kinematics.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <map>
 #include <set>
 #include <sstream>
@@ -78,6 +80,27 @@ class ParsePosition {
   std::vector<Level> levels_;
 };
 
+// The pointer of an overflowing literal with the elements named, as every other message names
+// them: an element's name may come after the literal in the file, so the file is read once more
+// with the literal (quoted in nlohmann's message) as null. The index form if that fails.
+std::string named_at_overflow(const std::string& path, const std::string& pointer, const std::string& message) {
+  const std::size_t open = message.find('\''), close = message.rfind('\'');
+  if (open == std::string::npos || close <= open + 1) return pointer;
+  const std::string literal = message.substr(open + 1, close - open - 1);
+  std::ifstream in(path);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto number_char = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' || c == '+'; };
+  for (std::size_t at = text.find(literal); at != std::string::npos; at = text.find(literal, at + 4)) {
+    std::size_t begin = at;
+    if (begin > 0 && text[begin - 1] == '-') --begin;  // the sign, if nlohmann quoted the digits alone
+    const std::size_t end = at + literal.size();
+    if ((begin == 0 || !number_char(text[begin - 1])) && (end == text.size() || !number_char(text[end])))
+      text.replace(begin, end - begin, "null");
+  }
+  const json document = json::parse(text, nullptr, false, true);
+  return document.is_discarded() ? pointer : name_pointer(document, pointer);
+}
+
 }  // namespace
 
 json read_json_file(const std::string& path) {
@@ -93,7 +116,7 @@ json read_json_file(const std::string& path) {
   } catch (const DuplicateKey& d) {
     throw InputError(path, where.pointer(), "duplicate key '" + d.key + "': an object names each key once (the later value would silently win)");
   } catch (const json::out_of_range& e) {  // nlohmann refuses a literal that overflows a double
-    throw InputError(path, where.pointer(), std::string("must be finite: ") + e.what());
+    throw InputError(path, named_at_overflow(path, where.pointer(), e.what()), std::string("must be finite: ") + e.what());
   } catch (const json::exception& e) {
     throw InputError(path, where.pointer(), std::string("invalid JSON: ") + e.what());
   } catch (const std::ios_base::failure& e) {  // e.g. a directory

@@ -222,12 +222,15 @@ INSTANTIATE_TEST_SUITE_P(Load, NotFinite,
 
 class LiteralInFile : public ::testing::TestWithParam<const char*> {};
 
+// Named as every other message names elements (/bodies/0/mass is /bodies/body/mass), although
+// the body's name comes after its mass in the file.
 TEST_P(LiteralInFile, OverflowingNumberIsNotFinite) {
   const std::string pointer = GetParam();
+  const std::string named = name_pointer(prototype_document(), pointer);
   const TempFile f(prototype_text_with_literal(pointer, "1e999"));
-  EXPECT_TRUE(throws_input_error([&] { load_model_file(f.path); }, f.path, pointer, "must be finite"));
+  EXPECT_TRUE(throws_input_error([&] { load_model_file(f.path); }, f.path, named, "must be finite"));
   const TempFile g(prototype_text_with_literal(pointer, "-1e999"));
-  EXPECT_TRUE(throws_input_error([&] { load_model_file(g.path); }, g.path, pointer, "must be finite"));
+  EXPECT_TRUE(throws_input_error([&] { load_model_file(g.path); }, g.path, named, "must be finite"));
 }
 
 // The pointer follows the parser through objects and arrays, before and after other arrays.
