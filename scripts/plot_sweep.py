@@ -845,8 +845,13 @@ def plot_heatmap(sw, args):
                                     linewidths=[1.6 if v == 0 else 1.1 for v in levels],
                                     linestyles=["solid" if v == 0 else "dashed" for v in levels])
                     ax.clabel(cs, fmt={v: f"{v:g}" for v in levels}, fontsize=8)
-                    if k == 0 and 0.0 in levels:
-                        ax.plot([], [], color="black", linewidth=1.6, label=f"{ou.label} = 0")
+                    if k == 0:  # every contour drawn is in the legend: the zero, and the guides in one entry
+                        if 0.0 in levels:
+                            ax.plot([], [], color="black", linewidth=1.6, label=f"{ou.label} = 0")
+                        guides = [v for v in levels if v != 0]
+                        if guides:
+                            ax.plot([], [], color="black", linewidth=1.1, linestyle="dashed",
+                                    label=f"{', '.join(f'{v:g}' for v in guides)} {ou.unit}".strip())
             ax.set_xlim(XE[0], XE[-1])
             ax.set_ylim(YE[0], YE[-1])
         else:
