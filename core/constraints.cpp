@@ -187,6 +187,7 @@ void fill_rows(const Model& model, const Mode& mode, const RowLayout& layout, co
   }
   for (const Coupling& cp : model.couplings) {
     const int row = X.row(layout_row++);
+    if (row < 0) continue;
     const Joint& j = model.joints[cp.joint];
     const Joint& d = model.joints[cp.driver];
     angle_row(X, j.parent, j.child, 1.0, row, out);
@@ -207,7 +208,7 @@ void fill_rows(const Model& model, const Mode& mode, const RowLayout& layout, co
     angle_row(X, j.parent, j.child, -st.side, row, out);  // c = side (limit - q) >= 0
     if constexpr (residuals) out.c[row] = st.side * (st.limit - joint_angle(model, q, st.joint));
   }
-  if (layout.foot_row >= 0) {
+  if (layout.foot_row >= 0 && X.row(layout.foot_row) >= 0) {
     const int row = X.row(layout.foot_row);
     const BodyPoint& f = model.foot.point;
     const Vec2 foot_arm = point_rows(X, R, f.body, f.local, +1.0, row, out);

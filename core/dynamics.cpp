@@ -279,6 +279,9 @@ bool solve_merged(Workspace& ws, const Rotations& R, const Eigen::VectorXd& q, c
 
 }  // namespace
 
+bool factorize_ldlt(double* A, double* inv_pivot, int m) { return ldlt_any_size(A, inv_pivot, m); }
+void solve_ldlt(const double* U, const double* inv_pivot, int m, double* x) { solve_any_size(U, inv_pivot, m, x); }
+
 bool solve_dynamics(Workspace& ws, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
   return solve_dynamics(ws, Rotations(q), q, v);
 }

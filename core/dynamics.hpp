@@ -13,6 +13,12 @@
 
 namespace jumpsim {
 
+// A small symmetric positive definite A (m x m, column-major, its upper triangle read) =
+// U^T D U in place, inv_pivot = 1 / D; false if it is singular or not positive definite.
+// Then solve_ldlt gives x <- A^-1 x. The kernels of every Schur complement here.
+bool factorize_ldlt(double* A, double* inv_pivot, int m);
+void solve_ldlt(const double* U, const double* inv_pivot, int m, double* x);
+
 // Fills ws.f, ws.a, ws.lambda and ws.dissipation for state (q, v). Allocation-free.
 // Returns false if the constraint rows are degenerate (singular Schur complement).
 bool solve_dynamics(Workspace& ws, const Eigen::VectorXd& q, const Eigen::VectorXd& v);

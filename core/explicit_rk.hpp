@@ -46,6 +46,7 @@ class DormandPrince {
   double step_start() const { return t_old_; }
   double step_end() const { return t_; }
   double last_step() const { return t_ - t_old_; }
+  int size() const { return static_cast<int>(y_.size()); }
   long steps() const { return steps_; }
   long rhs_evaluations() const { return rhs_evaluations_; }
   const int* roots() const { return roots_.data(); }

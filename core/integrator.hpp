@@ -54,6 +54,10 @@ struct Integrator {
   int n = 0;
   IntegrationMethod method = IntegrationMethod::adams;
   DormandPrince rk;  // dopri5 only; mem is null then
+  // dopri5's phase in joint coordinates (ws->joint): rk's state is then (z, zdot, dissipated
+  // energy), y and interpolated stay maximal (forward kinematics of it).
+  bool joint = false;
+  std::vector<double> joint_y, joint_atol;
   double proj_tol = 1e-12;
   double rtol = 0;  // with the run's tolerance scale; the absolute tolerances are in atol
   struct Workspace* ws = nullptr;

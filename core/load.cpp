@@ -732,6 +732,10 @@ class ModelBuilder {
     else if (method == "bdf") s.method = IntegrationMethod::bdf;
     else if (method == "dopri5") s.method = IntegrationMethod::dopri5;
     else r.fail("method", "unknown integration method '" + method + "' (known: dopri5, adams, bdf)");
+    const std::string coordinates = r.string("coordinates", "joint");
+    if (coordinates == "joint") s.coordinates = Coordinates::joint;
+    else if (coordinates == "maximal") s.coordinates = Coordinates::maximal;
+    else r.fail("coordinates", "unknown coordinates '" + coordinates + "' (known: joint, maximal)");
     s.rtol = r.positive("rtol", s.rtol);
     s.atol_position = r.positive("atol_position", s.atol_position);
     s.atol_velocity = r.positive("atol_velocity", s.atol_velocity);

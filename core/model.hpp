@@ -139,8 +139,15 @@ struct Epj {
 //        models made stiff by very stiff springs or dampers.
 enum class IntegrationMethod { dopri5, adams, bdf };
 
+// What dopri5 integrates. joint: per mode, the joint (minimal) coordinates of the tree of
+// bodies rooted at the foot (joint_coordinates.hpp), the few closures the tree cannot
+// express as multiplier rows; maximal: every body's (x, y, theta) with the constraint forces
+// of all rows, as CVODE's methods always do.
+enum class Coordinates { joint, maximal };
+
 struct SolverSettings {
   IntegrationMethod method = IntegrationMethod::dopri5;
+  Coordinates coordinates = Coordinates::joint;  // dopri5 only
   // The accuracy that matters is absolute: a position error of 1e-10 m means the same on a
   // 5 cm leg in stance as on a body 1 m down the flight, and an angle of 2 rad is no reason to
   // resolve it 20 times more coarsely than one of 0.1 rad. So the error is controlled by the

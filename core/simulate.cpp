@@ -2,6 +2,7 @@
 
 #include "dynamics.hpp"
 #include "integrator.hpp"
+#include "joint_coordinates.hpp"
 #include "events.hpp"
 #include "flight.hpp"
 #include "illinois.hpp"
@@ -43,15 +44,45 @@ void check(int flag, const char* function) {
 
 Workspace& workspace_of(void* user) { return *static_cast<Integrator*>(user)->ws; }
 
-void load_state(Workspace& ws, const double* y) {
+// The integrator's state y as (q, v) in ws.q, ws.v: y is (q, v, dissipated energy), or
+// (z, zdot, dissipated energy) in a phase in joint coordinates.
+void load_state(const Integrator& I, Workspace& ws, const double* y) {
+  if (I.joint) {
+    maximal_state(*ws.model, ws.joint, y, y + ws.joint.count, ws.q, ws.v);
+    return;
+  }
   ws.q = Eigen::Map<const Eigen::VectorXd>(y, ws.n);
   ws.v = Eigen::Map<const Eigen::VectorXd>(y + ws.n, ws.n);
 }
 
+// The maximal state (q, v, dissipated energy) of the integrator's state y.
+void maximal_state_of(const Integrator& I, Workspace& ws, const double* y, double* out) {
+  load_state(I, ws, y);
+  Eigen::Map<Eigen::VectorXd>(out, ws.n) = ws.q;
+  Eigen::Map<Eigen::VectorXd>(out + ws.n, ws.n) = ws.v;
+  out[2 * ws.n] = y[2 * ws.joint.count];
+}
+
+// The right-hand side in joint coordinates: y = (z, zdot, dissipated energy).
+int evaluate_joint_rhs(double t, const double* y, double* out, Workspace& ws) {
+  const int nz = ws.joint.count;
+  if (!solve_joint_dynamics(ws, y, y + nz, out + nz)) {
+    ws.step_lambda_time = std::numeric_limits<double>::quiet_NaN();
+    return 1;
+  }
+  ws.step_lambda = ws.lambda;
+  ws.step_lambda_time = t;
+  std::copy(y + nz, y + 2 * nz, out);
+  out[2 * nz] = ws.dissipation;
+  return 0;
+}
+
 // The right-hand side under every method: y = (q, v, dissipated energy).
 int evaluate_rhs(double t, const double* y, double* out, void* user) {
-  Workspace& ws = workspace_of(user);
-  load_state(ws, y);
+  const Integrator& I = *static_cast<Integrator*>(user);
+  Workspace& ws = *I.ws;
+  if (I.joint) return evaluate_joint_rhs(t, y, out, ws);
+  load_state(I, ws, y);
   if (!solve_dynamics(ws, ws.q, ws.v)) {
     ws.step_lambda_time = std::numeric_limits<double>::quiet_NaN();
     return 1;  // recoverable: the integrator retries with a smaller step
@@ -82,7 +113,7 @@ bool forces_clear_over_step(const Integrator& I, const Workspace& ws, double t) 
 int evaluate_roots(double t, const double* y, double* g, void* user) {
   Integrator& I = *static_cast<Integrator*>(user);
   Workspace& ws = *I.ws;
-  load_state(ws, y);
+  load_state(I, ws, y);
   // CVODE evaluates the guards at a step's end right after that step's last right-hand side,
   // and at the start of a phase (then exactly: no right-hand side has been evaluated).
   // Dormand-Prince evaluates them at a step's end right after the step's last stage, which is
@@ -114,7 +145,7 @@ int root_fn(realtype t, N_Vector y, realtype* g, void* user) { return evaluate_r
 int project_fn(realtype, N_Vector ycur, N_Vector corr, realtype, N_Vector err, void* user) {
   Workspace& ws = workspace_of(user);
   const double* y = N_VGetArrayPointer(ycur);
-  load_state(ws, y);
+  load_state(*ws.integrator, ws, y);
   Eigen::VectorXd& q = ws.dq;  // projected positions, in preallocated scratch
   q = ws.q;
   project_state(ws, q, ws.v, ws.integrator->proj_tol);
@@ -151,8 +182,44 @@ void keep_error(int, const char* module, const char* function, char* msg, void* 
 void restart(Integrator& I, Workspace& ws, double t) {
   ws.step_lambda_time = I.guards_time = std::numeric_limits<double>::quiet_NaN();
   I.step_start.t = I.step_end.t = std::numeric_limits<double>::quiet_NaN();
-  if (I.mem) check(CVodeReInit(I.mem, t, I.y), "CVodeReInit");
-  else I.rk.reinit(t, N_VGetArrayPointer(I.y));
+  if (I.mem) {
+    check(CVodeReInit(I.mem, t, I.y), "CVodeReInit");
+    return;
+  }
+  const double* y = N_VGetArrayPointer(I.y);
+  if (!I.joint) {
+    I.rk.reinit(t, y);
+    return;
+  }
+  // On the manifold (the phase starts projected), (q, v) maps to (z, zdot) exactly.
+  const int nz = ws.joint.count;
+  ws.q = Eigen::Map<const Eigen::VectorXd>(y, ws.n);
+  ws.v = Eigen::Map<const Eigen::VectorXd>(y + ws.n, ws.n);
+  joint_state(*ws.model, ws.joint, ws.q, ws.v, I.joint_y.data(), I.joint_y.data() + nz);
+  I.joint_y[2 * nz] = y[2 * ws.n];
+  I.rk.reinit(t, I.joint_y.data());
+}
+
+// dopri5 integrates the phase in joint coordinates when the model asks for them and the
+// mode has them, else in maximal ones: sizes its state and its tolerances for them (the
+// position and velocity tolerances apply to z and zdot as they do to q and v).
+void choose_coordinates(Integrator& I, Workspace& ws, const Model& m, double max_step) {
+  if (I.mem) return;
+  I.joint = m.solver.coordinates == Coordinates::joint && ws.joint.supported;
+  const int size = I.joint ? 2 * ws.joint.count + 1 : I.n;
+  if (I.rk.size() != size) I.rk.resize(size, static_cast<int>(I.roots.size()));
+  const double* atol = N_VGetArrayPointer(I.atol);
+  if (!I.joint) {
+    I.rk.set_tolerances(I.rtol, atol, max_step);
+    return;
+  }
+  const int n = (I.n - 1) / 2, nz = ws.joint.count;
+  for (int i = 0; i < nz; ++i) {
+    I.joint_atol[i] = atol[0];
+    I.joint_atol[nz + i] = atol[n];
+  }
+  I.joint_atol[2 * nz] = atol[2 * n];
+  I.rk.set_tolerances(I.rtol, I.joint_atol.data(), max_step);
 }
 
 // CVODE reallocates its root arrays and forgets the directions only when the number of
@@ -190,6 +257,8 @@ void create_integrator(Workspace& ws, const Model& m) {
   allocate_guards(I, gt);
   if (I.method == IntegrationMethod::dopri5) {
     I.rk.resize(I.n, 2 * gt.count);
+    I.joint_y.assign(2 * kMaxJointCoordinates + 1, 0.0);
+    I.joint_atol.assign(2 * kMaxJointCoordinates + 1, 0.0);
     I.rk.set_functions(evaluate_rhs, evaluate_roots, &I);
     ws.integrator = std::move(integ);
     return;
@@ -264,7 +333,10 @@ enum class Advance { step, root, stop, failure };
 // says which root functions fired); failure gets the integrator's reason.
 Advance advance(Integrator& I, double t_max, double& t_reached, std::string& failure) {
   if (!I.mem) {
-    switch (I.rk.advance(t_max, t_reached, N_VGetArrayPointer(I.y))) {
+    double* y = N_VGetArrayPointer(I.y);
+    const RkFlag flag = I.rk.advance(t_max, t_reached, I.joint ? I.joint_y.data() : y);
+    if (I.joint && flag != RkFlag::failure) maximal_state_of(I, *I.ws, I.joint_y.data(), y);
+    switch (flag) {
       case RkFlag::step: return Advance::step;
       case RkFlag::stop: return Advance::stop;
       case RkFlag::root:
@@ -304,8 +376,12 @@ Work work_of(const Integrator& I) {
 
 // The state at t inside the integrator's last step.
 void interpolate(Integrator& I, double t, N_Vector out) {
-  if (!I.mem) I.rk.interpolate(t, N_VGetArrayPointer(out));
-  else check(CVodeGetDky(I.mem, t, 0, out), "CVodeGetDky");
+  if (I.mem) check(CVodeGetDky(I.mem, t, 0, out), "CVodeGetDky");
+  else if (!I.joint) I.rk.interpolate(t, N_VGetArrayPointer(out));
+  else {
+    I.rk.interpolate(t, I.joint_y.data());
+    maximal_state_of(I, *I.ws, I.joint_y.data(), N_VGetArrayPointer(out));
+  }
 }
 
 // The end of the integrator's last step and its length.
@@ -487,6 +563,7 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
     configure(I, m_, opt_.tolerance_scale);
     I.initialized = true;
   }
+  choose_coordinates(I, ws_, m_, m_.solver.max_step);
   restart(I, ws_, t);
   list_root_slots(ws_, h_, I.slots);
   set_root_functions(I, I.slots.count());

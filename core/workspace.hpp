@@ -4,6 +4,7 @@
 #pragma once
 
 #include "constraints.hpp"
+#include "joint_coordinates.hpp"
 #include "mode.hpp"
 #include "model.hpp"
 
@@ -54,6 +55,8 @@ struct Workspace {
     std::vector<Vec2> offset;                    // per body (ClusterFrame)
     std::vector<double> rate;                    // per cluster (ClusterFrame)
   } merged;
+  // The mode in joint coordinates (joint_coordinates.hpp), for dopri5's right-hand side.
+  JointCoordinates joint;
   // The constraint forces of CVODE's last right-hand side and its time (NaN: none in this
   // mode), for the guards at the end of the same step (evaluate_guards).
   Eigen::VectorXd step_lambda;
