@@ -283,14 +283,22 @@ bool solve_joint_dynamics(Workspace& ws, const double* z, const double* zdot, do
   ws.dissipation = applied_forces(m, R, q, v, ws.f, merged ? ws.merged.clusters.of_body.data() : nullptr);
 
   // M_z = sum_b J_b^T M_b J_b and the generalised force J^T (f - M bias), M diagonal.
-  for (int i = 0; i < n; ++i) ws.a[i] = ws.f[i] - jc.bias[i] / ws.inv_mass[i];
+  for (int b = 0; b < nb; ++b) {
+    const double mass = m.bodies[b].mass;
+    ws.a[3 * b] = ws.f[3 * b] - mass * jc.bias[3 * b];
+    ws.a[3 * b + 1] = ws.f[3 * b + 1] - mass * jc.bias[3 * b + 1];
+    ws.a[3 * b + 2] = ws.f[3 * b + 2];
+  }
   double* M = jc.mass.data();
   for (int j = 0; j < nz; ++j) {
     const double* Jj = jc.jacobian.col(j).data();
     for (int i = 0; i <= j; ++i) {
       const double* Ji = jc.jacobian.col(i).data();
       double s = 0;
-      for (int c = 0; c < n; ++c) s += Ji[c] * Jj[c] / ws.inv_mass[c];
+      for (int b = 0; b < nb; ++b) {
+        const int c = 3 * b;
+        s += m.bodies[b].mass * (Ji[c] * Jj[c] + Ji[c + 1] * Jj[c + 1]) + m.bodies[b].inertia * Ji[c + 2] * Jj[c + 2];
+      }
       M[i + j * nz] = s;
     }
     double h = 0;

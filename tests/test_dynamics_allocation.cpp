@@ -4,6 +4,7 @@
 // interpose malloc themselves, so there the test is skipped.
 #include "core/dynamics.hpp"
 #include "core/events.hpp"
+#include "core/joint_coordinates.hpp"
 #include "core/simulate.hpp"
 #include "support.hpp"
 
@@ -57,6 +58,11 @@ TEST(DynamicsAllocation, RightHandSideGuardsAndProjectionAllocateNothing) {
   std::vector<double> root_values(slots.count());
   ASSERT_TRUE(solve_dynamics(ws, q, v));
   Eigen::VectorXd qp = q, vp = v;
+  // The right-hand side in joint coordinates and the forward kinematics of the root functions.
+  ASSERT_TRUE(ws.joint.supported);
+  std::vector<double> z(ws.joint.count), zdot(ws.joint.count), zddot(ws.joint.count);
+  joint_state(m, ws.joint, q, v, z.data(), zdot.data());
+  Eigen::VectorXd qz = q, vz = v;
   counting = true;
   allocations = 0;
   for (int i = 0; i < 10; ++i) {
@@ -64,6 +70,8 @@ TEST(DynamicsAllocation, RightHandSideGuardsAndProjectionAllocateNothing) {
     evaluate_guards(ws, h, 0.0, q, v, g.data(), nullptr, rates.data());
     gather_root_slots(slots, g.data(), rates.data(), h.armed.data(), root_values.data());
     project_state(ws, qp, vp, 1e-12);
+    solve_joint_dynamics(ws, z.data(), zdot.data(), zddot.data());
+    maximal_state(m, ws.joint, z.data(), zdot.data(), qz, vz);
   }
   counting = false;
   EXPECT_EQ(allocations, 0) << "heap allocations in the integration hot path";

@@ -166,19 +166,13 @@ TEST(JointCoordinates, StanceHasTheFootAngleAndTheFreeJoints) {
 }
 
 TEST(JointCoordinates, AClosedLoopFallsBackToMaximalCoordinates) {
-  nlohmann::json doc = test::prototype_document();
-  nlohmann::json extra = doc["joints"][0];
-  extra["name"] = "loop";
-  extra["parent"] = "body";
-  doc["joints"].push_back(extra);
-  Model m;
-  try {
-    m = model_from(doc);
-  } catch (const std::exception&) {
-    GTEST_SKIP() << "the loader refuses this loop";
-  }
+  Model m = model_from(test::prototype_document());
+  Joint loop = m.joints[0];  // a second joint between the rear frame and the femur
+  loop.name = "loop";
+  m.joints.push_back(loop);
   Workspace ws(m);
   EXPECT_FALSE(ws.joint.supported);
+  EXPECT_EQ(ws.joint.unsupported, "a closed loop of joints");
 }
 
 TEST(JointCoordinates, AJumpMatchesTheMaximalCoordinatesOne) {
