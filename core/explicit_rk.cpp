@@ -53,6 +53,7 @@ void DormandPrince::evaluate_roots(double t, const State& y, std::vector<double>
 }
 
 double DormandPrince::error_norm(const State& y_old, const State& y_new) const {
+  if (error_norm_) return error_norm_(error_.data(), y_new.data(), user_);
   double sum = 0;
   for (std::size_t i = 0; i < error_.size(); ++i) {
     const double scale = atol_[i] + rtol_ * std::max(std::abs(y_old[i]), std::abs(y_new[i]));

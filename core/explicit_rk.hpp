@@ -17,6 +17,10 @@ using RkRhs = int (*)(double t, const double* y, double* ydot, void* user);
 // g = the root functions at (t, y).
 using RkRoots = int (*)(double t, const double* y, double* g, void* user);
 
+// A step's error norm in other coordinates than the state's (nullptr: the weighted RMS norm
+// of the state's own error): error and y_new of the step, the state size.
+using RkErrorNorm = double (*)(const double* error, const double* y_new, void* user);
+
 enum class RkFlag { step, root, stop, failure };
 
 class DormandPrince {
@@ -30,6 +34,7 @@ class DormandPrince {
   // as in CVODE, so that the model's tolerances mean the same under every method.
   void set_tolerances(double rtol, const double* atol, double max_step);
   void set_root_count(int count) { root_count_ = count; }
+  void set_error_norm(RkErrorNorm norm) { error_norm_ = norm; }
 
   // Restarts at (t, y). The first advance() evaluates f and the root functions there (with
   // the root count and functions then current) and picks the first step (Hairer's estimate).
@@ -65,6 +70,7 @@ class DormandPrince {
   boost::numeric::odeint::runge_kutta_dopri5<State> stepper_;
   RkRhs rhs_ = nullptr;
   RkRoots roots_fn_ = nullptr;
+  RkErrorNorm error_norm_ = nullptr;
   void* user_ = nullptr;
   double rtol_ = 0, max_step_ = 0;
   State atol_;

@@ -200,6 +200,31 @@ void restart(Integrator& I, Workspace& ws, double t) {
   I.rk.reinit(t, I.joint_y.data());
 }
 
+// The error of a step in joint coordinates measured as that of the maximal state it moves,
+// so that the tolerances mean what they mean for every body's x, y and theta: to first
+// order dq = (dq/dz) dz and dv = (dq/dz) dzdot, with dq/dz of the step's last stage, which
+// is its end (y_new; first same as last), as the weighted RMS norm over (q, v, energy).
+double joint_error_norm(const double* error, const double* y_new, void* user) {
+  const Integrator& I = *static_cast<const Integrator*>(user);
+  const Workspace& ws = *I.ws;
+  const JointCoordinates& jc = ws.joint;
+  const int n = ws.n, nz = jc.count;
+  const double* atol = N_VGetArrayPointer(I.atol);
+  double sum = 0;
+  for (int i = 0; i < n; ++i) {
+    double dq = 0, dv = 0;
+    for (int k = 0; k < nz; ++k) {
+      dq += jc.jacobian(i, k) * error[k];
+      dv += jc.jacobian(i, k) * error[nz + k];
+    }
+    const double sq = atol[i] + I.rtol * std::abs(ws.q[i]), sv = atol[n + i] + I.rtol * std::abs(ws.v[i]);
+    sum += (dq / sq) * (dq / sq) + (dv / sv) * (dv / sv);
+  }
+  const double se = atol[2 * n] + I.rtol * std::abs(y_new[2 * nz]), de = error[2 * nz] / se;
+  sum += de * de;
+  return std::sqrt(sum / (2 * n + 1));
+}
+
 // dopri5 integrates the phase in joint coordinates when the model asks for them and the
 // mode has them, else in maximal ones: sizes its state and its tolerances for them (the
 // position and velocity tolerances apply to z and zdot as they do to q and v).
@@ -209,6 +234,7 @@ void choose_coordinates(Integrator& I, Workspace& ws, const Model& m, double max
   const int size = I.joint ? 2 * ws.joint.count + 1 : I.n;
   if (I.rk.size() != size) I.rk.resize(size, static_cast<int>(I.roots.size()));
   const double* atol = N_VGetArrayPointer(I.atol);
+  I.rk.set_error_norm(I.joint ? joint_error_norm : nullptr);
   if (!I.joint) {
     I.rk.set_tolerances(I.rtol, atol, max_step);
     return;
