@@ -80,9 +80,10 @@ class ParsePosition {
   std::vector<Level> levels_;
 };
 
-// The pointer of an overflowing literal with the elements named, as every other message names
-// them: an element's name may come after the literal in the file, so the file is read once more
-// with the literal (quoted in nlohmann's message) as null. The index form if that fails.
+// In a model file, the pointer of an overflowing literal with the elements named, as the
+// model's other messages name them (a study's messages keep indices): an element's name may come
+// after the literal in the file, so the file is read once more with the literal (quoted in
+// nlohmann's message) as null. The index form if that fails.
 std::string named_at_overflow(const std::string& path, const std::string& pointer, const std::string& message) {
   const std::size_t open = message.find('\''), close = message.rfind('\'');
   if (open == std::string::npos || close <= open + 1) return pointer;
@@ -98,7 +99,8 @@ std::string named_at_overflow(const std::string& path, const std::string& pointe
       text.replace(begin, end - begin, "null");
   }
   const json document = json::parse(text, nullptr, false, true);
-  return document.is_discarded() ? pointer : name_pointer(document, pointer);
+  const bool model = document.is_object() && document.contains("bodies");
+  return model ? name_pointer(document, pointer) : pointer;
 }
 
 }  // namespace

@@ -157,7 +157,8 @@ TEST(Cli, OverflowingLiteralInTheFile) {
   EXPECT_TRUE(user_error(run_cli({"validate", f.path}), f.path, "/epj/stiffness", "must be finite"));
   EXPECT_TRUE(user_error(run_cli({"run", f.path}), f.path, "/epj/stiffness", "must be finite"));
   const TempFile g(prototype_text_with_literal("/bodies/1/com/0", "-1e999"));
-  EXPECT_TRUE(user_error(run_cli({"validate", g.path}), g.path, "/bodies/1/com/0", "must be finite"));
+  // Named, as the model's other messages name its elements.
+  EXPECT_TRUE(user_error(run_cli({"validate", g.path}), g.path, "/bodies/rear_frame/com/0", "must be finite"));
 }
 
 TEST(Cli, NanLiteralInTheFile) {
