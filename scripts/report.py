@@ -1210,9 +1210,9 @@ EXPLANATION = """Why (hand-written; the numbers it rests on are in the tables ab
   from the other side: with both mechanisms' rates positive or near zero at take-off, Eqs. 4-6 conserve
   J_A omega_A + J_B omega_B and cannot end at -0.37 rad/s. The fit keeps the mechanism and pays with the
   leg's rate row. Weighting that row 100 times more in `configs/calibrate_prototype.json` (the only change,
-  from the committed prototype, 5,120 simulations) moved the leg's take-off rate only from -4.5 to -2.3 rad/s,
+  from the committed prototype, 6,512 simulations) moved the leg's take-off rate only from -4.5 to -2.3 rad/s,
   while the EPJ's opening fell to 4.1 deg, its spring's tension to 0.30 N and the rigid robot's omega_final to
-  -2.39 rad/s against the paper's -3.46 (objective 109,701 against the committed fit's 1,286).
+  -2.38 rad/s against the paper's -3.46 (objective 109,679 against the committed fit's 1,285).
 - **The stiffness trend has the other sign.** A tension spring resists the opening: the stiffer it is, the less
   the EPJ opens in stance and the closer the robot comes to the rigid one, so omega_final falls with the
   stiffness (Fig. 5 above). The paper has it rise through zero at 1566 N/m to a backward flip above it, which
