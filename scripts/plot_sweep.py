@@ -536,6 +536,15 @@ def read_overlay(path, xname, yname):
     return cols[numeric[0]], cols[numeric[1]]
 
 
+def overlay_label(args, path, ox, oy):
+    """The overlay's legend text; a curve without one finite point says so (a trace that found no root)."""
+    label = args.overlay_label or os.path.basename(path)
+    if not any(math.isfinite(a) and math.isfinite(b) for a, b in zip(ox, oy)):
+        warn(f"--overlay {path}: no finite point to draw")
+        label += ": no point (nothing found in its range)"
+    return label
+
+
 def parse_line_arg(text, flag):
     val, _, label = text.partition(":")
     v = parse_value(val)
@@ -642,7 +651,7 @@ def plot_lines(sw, args):
             ox, oy = read_overlay(path, x, o)
             if o == outs[0]:
                 ax.plot(np.array(ox) * xu.scale, np.array(oy) * yu.scale, color="black", linewidth=1.2,
-                        linestyle="--", label=args.overlay_label or os.path.basename(path))
+                        linestyle="--", label=overlay_label(args, path, ox, oy))
         ax.set_ylabel(yu.text())
         if n > 1:
             ax.set_title(f"({PANEL[k]})", loc="left", fontweight="bold")
@@ -685,7 +694,10 @@ def add_legend(ax, counts, below=False, hatched=None, no_value=0, columns=4):
         handles.append(mpatches.Patch(facecolor="white", edgecolor="0.35", hatch=HATCH, linewidth=0.5))
         labels.append(f"{st}, value drawn ({c})")
     if handles and below:
-        ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(0, -0.13), ncol=min(columns, len(handles)),
+        # As many columns as fit under the axes (about 70 characters a row): a wider legend would
+        # widen the saved figure and squeeze the axes.
+        fit = max(1, 70 // max(len(text) + 6 for text in labels))
+        ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(0, -0.13), ncol=min(columns, len(handles), fit),
                   framealpha=0.85)
     elif handles:
         ax.legend(handles, labels, loc="best", framealpha=0.85)
@@ -881,7 +893,7 @@ def plot_heatmap(sw, args):
             ox, oy = read_overlay(path, xa, ya)
             # a colour of its own, so that it shows over the zero contour it may follow
             ax.plot(np.array(ox) * xu.scale, np.array(oy) * yu.scale, color="#2ca02c", linewidth=2.0,
-                    linestyle=(0, (4, 2.5)), label=args.overlay_label or os.path.basename(path), zorder=5)
+                    linestyle=(0, (4, 2.5)), label=overlay_label(args, path, ox, oy), zorder=5)
         for text in args.vline or []:
             v, lab = parse_line_arg(text, "--vline")
             ax.axvline(v * xu.scale, color="black", linewidth=0.9, linestyle="-.")

@@ -1399,6 +1399,10 @@ def main(argv=None):
                           f"{mm(pts[-1][0])} ({len(pts)} crossings over {len(tr['curve'])} joint x values"
                           + (f"; no crossing in the stiffness range at {', '.join(mm(v) for v in none)}" if none else "")
                           + ").")
+        elif none:
+            trace_text = (f"The trace found no crossing in its stiffness range at any of its {len(none)} joint x values "
+                          f"({mm(min(none))} .. {mm(max(none))}): the zero contour of the heat map runs along the "
+                          "stiffness axis at one joint x, so no stiffness makes omega_final zero at the others.")
     ctx = dict(rows=rows, trends=trs, model=model, model_file=a.model, figures=a.figures, versions=versions,
                missing=missing, sweeps=sweeps, zeros=zeros, leg_text=leg, robust_text=robust_text,
                trace_text=trace_text, spring=spring_facts(model), inertias=inertia_rows(model),
