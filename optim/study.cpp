@@ -468,7 +468,7 @@ class StudyBuilder {
     CalibrateSpec& c = s_.calibrate;
     const json* cases = r.optional("cases");
     if (!cases) {
-      c.cases.push_back({"model", {}});
+      c.cases.push_back({"model", {}, {}});
       return;
     }
     if (!cases->is_array() || cases->empty()) r.fail("cases", "expected a non-empty array of cases");
