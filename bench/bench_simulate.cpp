@@ -9,15 +9,18 @@
 
 namespace {
 
-jumpsim::Model prototype(bool epj, const char* method = nullptr) {
-  std::vector<jumpsim::Override> overrides{{"/epj/enabled", epj}};
-  if (method) overrides.push_back({"/solver/method", method});
-  return jumpsim::load_model_file(std::string(JUMPSIM_SOURCE_DIR) + "/configs/prototype.json", overrides);
+// key: a solver setting set to value (the model's own when null), whether the model file
+// has the key or leaves it at its default.
+jumpsim::Model prototype(bool epj, const char* key = nullptr, const char* value = nullptr) {
+  const std::string path = std::string(JUMPSIM_SOURCE_DIR) + "/configs/prototype.json";
+  nlohmann::json doc = jumpsim::read_json_file(path);
+  doc["epj"]["enabled"] = epj;
+  if (key) doc["solver"][key] = value;
+  return jumpsim::load_model(doc, path);
 }
 
-// method: the model's own when null.
-void BM_PrototypeJump(benchmark::State& state, bool epj, const char* method) {
-  const jumpsim::Model model = prototype(epj, method);
+void BM_PrototypeJump(benchmark::State& state, bool epj, const char* key, const char* value) {
+  const jumpsim::Model model = prototype(epj, key, value);
   jumpsim::Workspace ws(model);
   long rhs = 0, steps = 0;
   for (auto _ : state) {
@@ -37,12 +40,12 @@ void BM_LoadModel(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK_CAPTURE(BM_PrototypeJump, with_epj, true, nullptr)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_PrototypeJump, without_epj, false, nullptr)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_PrototypeJump, with_epj_adams, true, "adams")->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_PrototypeJump, without_epj_adams, false, "adams")->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_PrototypeJump, with_epj_dopri5, true, "dopri5")->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_PrototypeJump, without_epj_dopri5, false, "dopri5")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_PrototypeJump, with_epj, true, nullptr, nullptr)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_PrototypeJump, without_epj, false, nullptr, nullptr)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_PrototypeJump, with_epj_maximal, true, "coordinates", "maximal")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_PrototypeJump, without_epj_maximal, false, "coordinates", "maximal")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_PrototypeJump, with_epj_adams, true, "method", "adams")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_PrototypeJump, without_epj_adams, false, "method", "adams")->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_LoadModel)->Unit(benchmark::kMicrosecond);
 BENCHMARK_MAIN();
 

@@ -113,7 +113,9 @@ bool forces_clear_over_step(const Integrator& I, const Workspace& ws, double t) 
 int evaluate_roots(double t, const double* y, double* g, void* user) {
   Integrator& I = *static_cast<Integrator*>(user);
   Workspace& ws = *I.ws;
-  load_state(I, ws, y);
+  // At a step's end in joint coordinates the step's last right-hand side has just built this
+  // state's (q, v) by forward kinematics (first same as last): it is not built again.
+  if (!(I.joint && t == ws.step_lambda_time)) load_state(I, ws, y);
   // CVODE evaluates the guards at a step's end right after that step's last right-hand side,
   // and at the start of a phase (then exactly: no right-hand side has been evaluated).
   // Dormand-Prince evaluates them at a step's end right after the step's last stage, which is

@@ -26,14 +26,16 @@ int oscillator_roots(double, const double* y, double* g, void* user) {
   return 0;
 }
 
+// The integrator from (1, 0) at t = 0; rhs and max_step other than the oscillator's for the
+// tests that need them.
 struct Oscillator {
   DormandPrince rk;
   std::vector<double> y{1.0, 0.0};
-  explicit Oscillator(double atol, int roots = 0, double* level = nullptr) {
+  explicit Oscillator(double atol, int roots = 0, double* level = nullptr, RkRhs rhs = oscillator, double max_step = 0) {
     rk.resize(2, 2);
-    rk.set_functions(oscillator, oscillator_roots, level);
+    rk.set_functions(rhs, oscillator_roots, level);
     const double a[2] = {atol, atol};
-    rk.set_tolerances(0.0, a, 0.0);
+    rk.set_tolerances(0.0, a, max_step);
     rk.set_root_count(roots);
     rk.reinit(0.0, y.data());
   }
@@ -141,21 +143,13 @@ int fails_below(double, const double* y, double* ydot, void*) {
 }
 
 TEST(DormandPrince, ARightHandSideThatFailsEndsWithAMessage) {
-  DormandPrince rk;
-  rk.resize(2, 0);
-  rk.set_functions(fails_below, nullptr, nullptr);
-  const double a[2] = {1e-9, 1e-9};
-  rk.set_tolerances(0.0, a, 0.0);
-  double y[2] = {1.0, 0.0}, t = 0;
-  rk.reinit(0.0, y);
-  RkFlag flag;
-  do flag = rk.advance(10.0, t, y);
-  while (flag == RkFlag::step);
-  EXPECT_EQ(flag, RkFlag::failure);
-  EXPECT_NE(rk.message().find("no step size meets the tolerances"), std::string::npos) << rk.message();
-  EXPECT_NE(rk.message().find("the right-hand side failing"), std::string::npos) << rk.message();
-  EXPECT_GT(y[0], 0.2) << "the state stays where the right-hand side holds";
-  EXPECT_NEAR(rk.step_end(), std::acos(0.2), 1e-3);
+  Oscillator o(1e-9, 0, nullptr, fails_below);
+  double t = 0;
+  EXPECT_EQ(o.run_to(10.0, t), RkFlag::failure);
+  EXPECT_NE(o.rk.message().find("no step size meets the tolerances"), std::string::npos) << o.rk.message();
+  EXPECT_NE(o.rk.message().find("the right-hand side failing"), std::string::npos) << o.rk.message();
+  EXPECT_GT(o.y[0], 0.2) << "the state stays where the right-hand side holds";
+  EXPECT_NEAR(o.rk.step_end(), std::acos(0.2), 1e-3);
 }
 
 TEST(DormandPrince, CountsItsStepsAndRightHandSides) {
@@ -172,15 +166,10 @@ TEST(DormandPrince, CountsItsStepsAndRightHandSides) {
 }
 
 TEST(DormandPrince, MaxStepBoundsEveryStep) {
-  DormandPrince rk;
-  rk.resize(2, 0);
-  rk.set_functions(oscillator, nullptr, nullptr);
-  const double a[2] = {1e-6, 1e-6};
-  rk.set_tolerances(0.0, a, 0.01);
-  double y[2] = {1.0, 0.0}, t = 0;
-  rk.reinit(0.0, y);
-  while (rk.advance(1.0, t, y) == RkFlag::step) EXPECT_LE(rk.last_step(), 0.01 * (1 + 1e-12));
-  EXPECT_GE(rk.steps(), 100);
+  Oscillator o(1e-6, 0, nullptr, oscillator, 0.01);
+  double t = 0;
+  while (o.rk.advance(1.0, t, o.y.data()) == RkFlag::step) EXPECT_LE(o.rk.last_step(), 0.01 * (1 + 1e-12));
+  EXPECT_GE(o.rk.steps(), 100);
 }
 
 }  // namespace

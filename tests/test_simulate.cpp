@@ -532,6 +532,13 @@ TEST(Simulate, ZeroGravityFlightHasNoApex) {
 // The prototype under overrides. Each variant is run once (cached); every test checks
 // invariants that hold for any tuning.
 
+// Adams needs tolerances 10 to 100x tighter than Dormand-Prince's for the same accuracy
+// (SolverSettings): the document's, 100x tighter.
+json with_adams_tolerances(json doc) {
+  for (const char* key : {"rtol", "atol_position", "atol_velocity"}) doc["solver"][key] = 0.01 * doc["solver"][key].get<double>();
+  return doc;
+}
+
 struct Variant {
   std::string name;
   std::function<bool(json&)> apply;  // false: the override does not apply to this model
@@ -615,10 +622,7 @@ const PrototypeRun& prototype_run(const PrototypeCase& c, double tolerance_scale
   for (const Variant& v : variants())
     if (v.name == c.variant) pr.defined = v.apply(doc);
   doc["solver"]["method"] = c.method;
-  // Adams needs tolerances 10 to 100x tighter than Dormand-Prince's for the same accuracy
-  // (SolverSettings).
-  if (c.method == "adams")
-    for (const char* key : {"rtol", "atol_position", "atol_velocity"}) doc["solver"][key] = 0.01 * doc["solver"][key].get<double>();
+  if (c.method == "adams") doc = with_adams_tolerances(std::move(doc));
   if (pr.defined) {
     pr.model = std::make_shared<const Model>(model_from(doc, "prototype[" + c.name() + "]"));
     pr.out = run_with_trajectory(*pr.model, tolerance_scale);
@@ -1185,9 +1189,7 @@ TEST(Simulate, TheStepLimitsEndARunAsATimeout) {
   EXPECT_NE(total.message.find("solver.max_total_steps"), std::string::npos) << total.message;
   // A geometry that makes CVODE creep (an OD of 1e12 m: steps of ~1e-19 s) ends at the limit
   // instead of running for ever.
-  json adams = test::with(test::compression_prototype_document(), "/solver/method", "adams");
-  for (const char* key : {"rtol", "atol_position", "atol_velocity"})  // Adams' tolerances for the same accuracy
-    adams["solver"][key] = 0.01 * adams["solver"][key].get<double>();
+  const json adams = with_adams_tolerances(test::with(test::compression_prototype_document(), "/solver/method", "adams"));
   const json creeping = test::with(test::compression_prototype_document(), "/epj/l_od", 1e12);
   const Result creep = simulate(model_from(test::with(adams, "/epj/l_od", 1e12)));
   EXPECT_EQ(creep.status, Status::timeout);
