@@ -2,11 +2,15 @@
 
 #include "dynamics.hpp"
 #include "forces.hpp"
+#include "ldlt.hpp"
 #include "workspace.hpp"
 
 #include <limits>
+#include <utility>
 
 namespace jumpsim {
+
+void select_tree_solver(JointCoordinates& jc);  // jc.solve for jc.count
 
 namespace {
 
@@ -139,6 +143,26 @@ void size_scratch(const Model& m, JointCoordinates& jc) {
   jc.schur_pivot.setZero(nr);
   jc.response.setZero(nz, nr);
   jc.schur.setZero(nr, nr);
+
+  // Every body's angular rate is constant in zdot: w_b = w_parent + sign ratio zdot_coordinate.
+  const int root_angle = jc.pinned ? 0 : 2;
+  jc.jacobian(3 * jc.root + 2, root_angle) = 1.0;
+  if (!jc.pinned) jc.jacobian(3 * jc.root, 0) = jc.jacobian(3 * jc.root + 1, 1) = 1.0;
+  for (std::size_t i = 1; i < jc.order.size(); ++i) {
+    const int b = jc.order[i];
+    const JointCoordinates::Link& l = jc.link[b];
+    for (int k = 0; k < nz; ++k) jc.jacobian(3 * b + 2, k) = jc.jacobian(3 * l.parent + 2, k);
+    if (l.coordinate >= 0) jc.jacobian(3 * b + 2, l.coordinate) += l.sign * l.ratio;
+  }
+  jc.mass_diagonal.resize(n);
+  jc.angular_mass.setZero(nz, nz);
+  for (int b = 0; b < nb; ++b) {
+    const double inertia = m.bodies[b].inertia;
+    jc.mass_diagonal[3 * b] = jc.mass_diagonal[3 * b + 1] = m.bodies[b].mass;
+    jc.mass_diagonal[3 * b + 2] = inertia;
+    for (int j = 0; j < nz; ++j)
+      for (int i = 0; i < nz; ++i) jc.angular_mass(i, j) += inertia * jc.jacobian(3 * b + 2, i) * jc.jacobian(3 * b + 2, j);
+  }
 }
 
 // Every body's angle from z, into q.
@@ -213,6 +237,7 @@ void build_joint_coordinates(const Model& model, const Mode& mode, const RowLayo
   }
   if (!build(model, mode, layout, welds, out)) out.count = std::min(out.count, kMaxJointCoordinates);
   if (out.supported) size_scratch(model, out);
+  if (out.supported) select_tree_solver(out);
 }
 
 void joint_state(const Model& m, const JointCoordinates& jc, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
@@ -234,131 +259,213 @@ void joint_state(const Model& m, const JointCoordinates& jc, const Eigen::Vector
 void maximal_state(const Model& m, JointCoordinates& jc, const double* z, const double* zdot, Eigen::VectorXd& q,
                    Eigen::VectorXd& v) {
   set_angles(jc, z, q);
-  const Rotations R(q);
-  set_arms(m, jc, R);
+  set_arms(m, jc, Rotations(q));
   place_bodies(jc, z, q);
   propagate_velocity(jc, jc.arm[jc.root], zdot, v.data());
 }
 
-bool solve_joint_dynamics(Workspace& ws, const double* z, const double* zdot, double* zddot) {
-  const Model& m = *ws.model;
-  JointCoordinates& jc = ws.joint;
-  const int nb = static_cast<int>(m.bodies.size()), n = 3 * nb, nz = jc.count, nr = jc.multiplier_rows.rows;
-  Eigen::VectorXd &q = ws.q, &v = ws.v;
-  set_angles(jc, z, q);
-  const Rotations R(q);
-  set_arms(m, jc, R);
-  place_bodies(jc, z, q);
-  const Vec2 foot_arm = jc.arm[jc.root];
+namespace {
 
-  // dq/dz column by column: the velocities of unit rates.
-  double unit[kMaxJointCoordinates] = {};
-  for (int k = 0; k < nz; ++k) {
-    unit[k] = 1.0;
-    propagate_velocity(jc, foot_arm, unit, jc.jacobian.col(k).data());
-    unit[k] = 0.0;
+// The right-hand side's stages, with the number of coordinates NZ a template argument up to
+// kFixedCoordinates (0: any), so that their loops over the coordinates unroll and their
+// sums stay in registers: at two to four coordinates the loop control would cost more than
+// the arithmetic.
+constexpr int kFixedCoordinates = 8;
+
+// The linear rows of dq/dz in one pass down the tree (the angular rows are the mode's
+// constants): per unit rate, v_b = v_parent + w_parent perp(r_parent) - w_b perp(r_b).
+template <int NZ>
+void fill_linear_jacobian(JointCoordinates& jc) {
+  const int n = static_cast<int>(jc.jacobian.rows()), nz = NZ > 0 ? NZ : jc.count;
+  double* J = jc.jacobian.data();
+  if (jc.pinned) {  // v_root = -w perp(foot arm): the root turns about the foot
+    const Vec2& foot_arm = jc.arm[jc.root];
+    J[3 * jc.root] = foot_arm.y();
+    J[3 * jc.root + 1] = -foot_arm.x();
   }
-  v.noalias() = jc.jacobian * Eigen::Map<const Eigen::VectorXd>(zdot, nz);
-
-  // The accelerations at zddot = 0: every joint angle is affine in z, so the angular ones
-  // vanish and the linear ones are centripetal, a_b = a_parent - w_parent^2 r_parent + w_b^2 r_b.
-  {
-    const int r = jc.root;
-    const double w = v[3 * r + 2];
-    const Vec2 ar = jc.pinned ? Vec2(w * w * foot_arm) : Vec2(Vec2::Zero());
-    jc.bias[3 * r] = ar.x();
-    jc.bias[3 * r + 1] = ar.y();
-    jc.bias[3 * r + 2] = 0;
-    for (std::size_t i = 1; i < jc.order.size(); ++i) {
-      const int b = jc.order[i], p = jc.link[b].parent;
-      const double wp = v[3 * p + 2], wb = v[3 * b + 2];
-      const Vec2 ab = Vec2(jc.bias[3 * p], jc.bias[3 * p + 1]) - wp * wp * jc.parent_arm[b] + wb * wb * jc.arm[b];
-      jc.bias[3 * b] = ab.x();
-      jc.bias[3 * b + 1] = ab.y();
-      jc.bias[3 * b + 2] = 0;
+  for (std::size_t i = 1; i < jc.order.size(); ++i) {
+    const int b = jc.order[i], p = jc.link[b].parent;
+    const Vec2 pa = jc.parent_arm[b], a = jc.arm[b];
+    for (int k = 0; k < nz; ++k) {
+      double* column = J + k * n;
+      const double wp = column[3 * p + 2], wb = column[3 * b + 2];
+      column[3 * b] = column[3 * p] - wp * pa.y() + wb * a.y();
+      column[3 * b + 1] = column[3 * p + 1] + wp * pa.x() - wb * a.x();
     }
   }
+}
 
-  const bool merged = ws.layout.rows > 0 && ws.merged.clusters.merges();
-  ws.dissipation = applied_forces(m, R, q, v, ws.f, merged ? ws.merged.clusters.of_body.data() : nullptr);
-
-  // M_z = sum_b J_b^T M_b J_b and the generalised force J^T (f - M bias), M diagonal.
-  for (int b = 0; b < nb; ++b) {
-    const double mass = m.bodies[b].mass;
-    ws.a[3 * b] = ws.f[3 * b] - mass * jc.bias[3 * b];
-    ws.a[3 * b + 1] = ws.f[3 * b + 1] - mass * jc.bias[3 * b + 1];
-    ws.a[3 * b + 2] = ws.f[3 * b + 2];
+// out = base + (dq/dz) x, row by row (base: nullptr for zero).
+template <int NZ>
+void jacobian_times(const JointCoordinates& jc, const double* x, const double* base, double* out) {
+  const int n = static_cast<int>(jc.jacobian.rows()), nz = NZ > 0 ? NZ : jc.count;
+  const double* J = jc.jacobian.data();
+  double xk[NZ > 0 ? NZ : kMaxJointCoordinates];
+  for (int k = 0; k < nz; ++k) xk[k] = x[k];
+  for (int c = 0; c < n; ++c) {
+    double s = base ? base[c] : 0.0;
+    for (int k = 0; k < nz; ++k) s += J[c + k * n] * xk[k];
+    out[c] = s;
   }
-  double* M = jc.mass.data();
+}
+
+// The accelerations at zddot = 0: every joint angle is affine in z, so the angular ones
+// vanish and the linear ones are centripetal, a_b = a_parent - w_parent^2 r_parent + w_b^2 r_b.
+void centripetal_bias(JointCoordinates& jc, const Eigen::VectorXd& v) {
+  double* bias = jc.bias.data();
+  const int r = jc.root;
+  const double w = v[3 * r + 2];
+  const Vec2 ar = jc.pinned ? Vec2(w * w * jc.arm[r]) : Vec2(Vec2::Zero());
+  bias[3 * r] = ar.x();
+  bias[3 * r + 1] = ar.y();
+  bias[3 * r + 2] = 0;
+  for (std::size_t i = 1; i < jc.order.size(); ++i) {
+    const int b = jc.order[i], p = jc.link[b].parent;
+    const double wp = v[3 * p + 2], wb = v[3 * b + 2];
+    const Vec2 ab = Vec2(bias[3 * p], bias[3 * p + 1]) - wp * wp * jc.parent_arm[b] + wb * wb * jc.arm[b];
+    bias[3 * b] = ab.x();
+    bias[3 * b + 1] = ab.y();
+    bias[3 * b + 2] = 0;
+  }
+}
+
+// M_z = sum_b J_b^T M_b J_b (its upper triangle; the angular part is the mode's constant)
+// and the generalised force J^T (f - M bias) into jc.force, with M diagonal.
+template <int NZ>
+void assemble_tree_system(JointCoordinates& jc, const Eigen::VectorXd& f) {
+  const int n = static_cast<int>(jc.jacobian.rows()), nz = NZ > 0 ? NZ : jc.count;
+  constexpr int kSize = NZ > 0 ? NZ : kMaxJointCoordinates;
+  const double* J = jc.jacobian.data();
+  const double* md = jc.mass_diagonal.data();
+  double M[kSize * kSize], h[kSize];
   for (int j = 0; j < nz; ++j) {
-    const double* Jj = jc.jacobian.col(j).data();
-    for (int i = 0; i <= j; ++i) {
-      const double* Ji = jc.jacobian.col(i).data();
+    h[j] = 0;
+    for (int i = 0; i <= j; ++i) M[i + j * nz] = jc.angular_mass(i, j);
+  }
+  for (int c = 0; c < n; c += 3) {  // each body: its linear rows' mass, its angular row's force
+    const double mass = md[c];
+    const double gx = f[c] - mass * jc.bias[c], gy = f[c + 1] - mass * jc.bias[c + 1], torque = f[c + 2];
+    double x[kSize], y[kSize];
+    for (int k = 0; k < nz; ++k) {
+      x[k] = J[c + k * n];
+      y[k] = J[c + 1 + k * n];
+      h[k] += x[k] * gx + y[k] * gy + J[c + 2 + k * n] * torque;
+    }
+    for (int j = 0; j < nz; ++j)
+      for (int i = 0; i <= j; ++i) M[i + j * nz] += mass * (x[i] * x[j] + y[i] * y[j]);
+  }
+  double* out = jc.mass.data();
+  for (int j = 0; j < nz; ++j) {
+    jc.force[j] = h[j];
+    for (int i = 0; i <= j; ++i) out[i + j * nz] = M[i + j * nz];
+  }
+}
+
+// Adds the multipliers of the rows the tree leaves to zddot: with J_z = J dq/dz and
+// gamma_z = gamma + J bias, lambda = (J_z M_z^-1 J_z^T)^-1 (-gamma_z - J_z zddot_free).
+template <int NZ>
+bool add_multiplier_rows(const Model& m, Workspace& ws, const Rotations& R, double* zddot) {
+  JointCoordinates& jc = ws.joint;
+  const int n = static_cast<int>(jc.jacobian.rows()), nz = NZ > 0 ? NZ : jc.count, nr = jc.multiplier_rows.rows;
+  const double* M = jc.mass.data();
+  const double* J = jc.jacobian.data();
+  for (int b = 0; b < static_cast<int>(m.bodies.size()); ++b) jc.rate[b] = ws.v[3 * b + 2];
+  evaluate_merged_constraints(m, ws.mode, ws.layout, R, ws.q, {&jc.multiplier_rows, jc.zero_offset.data(), jc.rate.data()},
+                              jc.rows);
+  for (int r = 0; r < nr; ++r) {
+    double g = jc.rows.gamma[r];
+    double s[NZ > 0 ? NZ : kMaxJointCoordinates] = {};
+    for (int c = 0; c < n; ++c) {
+      const double row = jc.rows.J(r, c);
+      if (row == 0) continue;  // a row touches one or two bodies
+      g += row * jc.bias[c];
+      for (int k = 0; k < nz; ++k) s[k] += row * J[c + k * n];
+    }
+    jc.row_gamma[r] = g;
+    for (int k = 0; k < nz; ++k) jc.row_jacobian(r, k) = s[k];
+  }
+  for (int r = 0; r < nr; ++r) {
+    double* y = jc.response.col(r).data();
+    for (int k = 0; k < nz; ++k) y[k] = jc.row_jacobian(r, k);
+    ldlt_solve<NZ>(M, jc.inv_pivot.data(), nz, y);
+  }
+  for (int j = 0; j < nr; ++j)
+    for (int i = 0; i < nr; ++i) {
       double s = 0;
-      for (int b = 0; b < nb; ++b) {
-        const int c = 3 * b;
-        s += m.bodies[b].mass * (Ji[c] * Jj[c] + Ji[c + 1] * Jj[c + 1]) + m.bodies[b].inertia * Ji[c + 2] * Jj[c + 2];
-      }
-      M[i + j * nz] = s;
+      for (int k = 0; k < nz; ++k) s += jc.row_jacobian(i, k) * jc.response(k, j);
+      jc.schur(i, j) = s;
     }
-    double h = 0;
-    for (int c = 0; c < n; ++c) h += Jj[c] * ws.a[c];
-    jc.force[j] = h;
+  for (int r = 0; r < nr; ++r) {
+    double s = -jc.row_gamma[r];
+    for (int k = 0; k < nz; ++k) s -= jc.row_jacobian(r, k) * zddot[k];
+    jc.row_lambda[r] = s;
   }
-  if (!factorize_ldlt(M, jc.inv_pivot.data(), nz)) return false;
-  for (int k = 0; k < nz; ++k) zddot[k] = jc.force[k];
-  solve_ldlt(M, jc.inv_pivot.data(), nz, zddot);
-
-  if (nr > 0) {
-    for (int b = 0; b < nb; ++b) jc.rate[b] = v[3 * b + 2];
-    evaluate_merged_constraints(m, ws.mode, ws.layout, R, q, {&jc.multiplier_rows, jc.zero_offset.data(), jc.rate.data()},
-                                jc.rows);
-    // J_z = J dq/dz, gamma_z = gamma + J bias.
-    for (int r = 0; r < nr; ++r) {
-      double g = jc.rows.gamma[r];
-      for (int c = 0; c < n; ++c) g += jc.rows.J(r, c) * jc.bias[c];
-      jc.row_gamma[r] = g;
-      for (int k = 0; k < nz; ++k) {
-        double s = 0;
-        for (int c = 0; c < n; ++c) s += jc.rows.J(r, c) * jc.jacobian(c, k);
-        jc.row_jacobian(r, k) = s;
-      }
-    }
-    for (int r = 0; r < nr; ++r) {
-      double* y = jc.response.col(r).data();
-      for (int k = 0; k < nz; ++k) y[k] = jc.row_jacobian(r, k);
-      solve_ldlt(M, jc.inv_pivot.data(), nz, y);
-    }
-    for (int j = 0; j < nr; ++j)
-      for (int i = 0; i < nr; ++i) {
-        double s = 0;
-        for (int k = 0; k < nz; ++k) s += jc.row_jacobian(i, k) * jc.response(k, j);
-        jc.schur(i, j) = s;
-      }
-    jc.row_lambda.noalias() = -jc.row_gamma;
-    jc.row_lambda.noalias() -= jc.row_jacobian * Eigen::Map<const Eigen::VectorXd>(zddot, nz);
-    if (!factorize_ldlt(jc.schur.data(), jc.schur_pivot.data(), nr)) return false;
-    solve_ldlt(jc.schur.data(), jc.schur_pivot.data(), nr, jc.row_lambda.data());
-    Eigen::Map<Eigen::VectorXd>(zddot, nz).noalias() += jc.response * jc.row_lambda;
-  }
-
-  ws.a = jc.bias;
-  ws.a.noalias() += jc.jacobian * Eigen::Map<const Eigen::VectorXd>(zddot, nz);
-
-  ws.lambda.setConstant(std::numeric_limits<double>::quiet_NaN());
-  for (int r = 0; r < nr; ++r) ws.lambda[jc.multiplier_row[r]] = jc.row_lambda[r];
-  if (jc.pinned) {
-    // The ground's force on the foot: the whole system's m a less the applied forces and the
-    // contacts' normal forces (the joints' forces are internal, the stops' pure moments).
-    Vec2 reaction = Vec2::Zero();
-    for (int b = 0; b < nb; ++b)
-      reaction += Vec2(ws.a[3 * b], ws.a[3 * b + 1]) * m.bodies[b].mass - Vec2(ws.f[3 * b], ws.f[3 * b + 1]);
-    for (std::size_t k = 0; k < m.contacts.size(); ++k)
-      if (ws.layout.contact_row[k] >= 0) reaction.y() -= ws.lambda[ws.layout.contact_row[k]];
-    ws.lambda[ws.layout.foot_row] = reaction.x();
-    ws.lambda[ws.layout.foot_row + 1] = reaction.y();
+  if (!factorize_ldlt(jc.schur.data(), jc.schur_pivot.data(), nr)) return false;
+  solve_ldlt(jc.schur.data(), jc.schur_pivot.data(), nr, jc.row_lambda.data());
+  for (int r = 0; r < nr; ++r) {
+    const double* y = jc.response.col(r).data();
+    for (int k = 0; k < nz; ++k) zddot[k] += y[k] * jc.row_lambda[r];
   }
   return true;
+}
+
+// lambda in the maximal layout: the multiplier rows', NaN for the rows the tree satisfies,
+// and the pinned foot's reaction: the ground's force on the foot is the whole system's m a
+// less the applied forces and the contacts' normal forces (the joints' forces are internal,
+// the stops' pure moments).
+void set_multipliers(const Model& m, Workspace& ws) {
+  const JointCoordinates& jc = ws.joint;
+  ws.lambda.setConstant(std::numeric_limits<double>::quiet_NaN());
+  for (int r = 0; r < jc.multiplier_rows.rows; ++r) ws.lambda[jc.multiplier_row[r]] = jc.row_lambda[r];
+  if (!jc.pinned) return;
+  Vec2 reaction = Vec2::Zero();
+  for (std::size_t b = 0; b < m.bodies.size(); ++b)
+    reaction += Vec2(ws.a[3 * b], ws.a[3 * b + 1]) * m.bodies[b].mass - Vec2(ws.f[3 * b], ws.f[3 * b + 1]);
+  for (std::size_t k = 0; k < m.contacts.size(); ++k)
+    if (ws.layout.contact_row[k] >= 0) reaction.y() -= ws.lambda[ws.layout.contact_row[k]];
+  ws.lambda[ws.layout.foot_row] = reaction.x();
+  ws.lambda[ws.layout.foot_row + 1] = reaction.y();
+}
+
+template <int NZ>
+bool solve_tree(Workspace& ws, const double* z, const double* zdot, double* zddot) {
+  const Model& m = *ws.model;
+  JointCoordinates& jc = ws.joint;
+  const int nz = NZ > 0 ? NZ : jc.count;
+  set_angles(jc, z, ws.q);
+  const Rotations R(ws.q);
+  set_arms(m, jc, R);
+  place_bodies(jc, z, ws.q);
+  fill_linear_jacobian<NZ>(jc);
+  jacobian_times<NZ>(jc, zdot, nullptr, ws.v.data());
+  centripetal_bias(jc, ws.v);
+  const bool merged = ws.layout.rows > 0 && ws.merged.clusters.merges();
+  ws.dissipation = applied_forces(m, R, ws.q, ws.v, ws.f, merged ? ws.merged.clusters.of_body.data() : nullptr);
+  assemble_tree_system<NZ>(jc, ws.f);
+  if (!ldlt_factorize<NZ>(jc.mass.data(), jc.inv_pivot.data(), nz)) return false;
+  std::copy(jc.force.data(), jc.force.data() + nz, zddot);
+  ldlt_solve<NZ>(jc.mass.data(), jc.inv_pivot.data(), nz, zddot);
+  if (jc.multiplier_rows.rows > 0 && !add_multiplier_rows<NZ>(m, ws, R, zddot)) return false;
+  jacobian_times<NZ>(jc, zddot, jc.bias.data(), ws.a.data());
+  set_multipliers(m, ws);
+  return true;
+}
+
+template <int... Sizes>
+JointCoordinates::Solver tree_solver(std::integer_sequence<int, Sizes...>, int nz) {
+  JointCoordinates::Solver out = solve_tree<0>;
+  ((nz == Sizes + 1 && (out = solve_tree<Sizes + 1>, true)) || ...);
+  return out;
+}
+
+}  // namespace
+
+bool solve_joint_dynamics(Workspace& ws, const double* z, const double* zdot, double* zddot) {
+  return ws.joint.solve(ws, z, zdot, zddot);
+}
+
+void select_tree_solver(JointCoordinates& jc) {
+  jc.solve = tree_solver(std::make_integer_sequence<int, kFixedCoordinates>(), jc.count);
 }
 
 }  // namespace jumpsim

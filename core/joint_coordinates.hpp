@@ -51,9 +51,15 @@ struct JointCoordinates {
   Clusters multiplier_rows;           // each body its own cluster; row: the layout's multiplier rows
   std::vector<int> multiplier_row;    // per multiplier row: its layout row
 
+  // Constants of the mode's tree (size_scratch).
+  using Solver = bool (*)(Workspace&, const double* z, const double* zdot, double* zddot);
+  Solver solve = nullptr;             // the right-hand side, for this count of coordinates
+  std::vector<double> mass_diagonal;  // n: m, m, I per body
+  Eigen::MatrixXd angular_mass;       // n_z x n_z: sum_b I_b (dw_b/dz)^T (dw_b/dz)
+
   // Scratch of the right-hand side, sized per mode.
   std::vector<Vec2> parent_arm, arm;  // per body: R_parent parent_point, R point (world axes)
-  Eigen::MatrixXd jacobian;           // n x n_z: dq/dz
+  Eigen::MatrixXd jacobian;           // n x n_z: dq/dz; its angular rows are constants of the mode
   Eigen::VectorXd bias;               // n: dJ/dt zdot, the accelerations at zddot = 0
   Eigen::MatrixXd mass;               // M_z, then its factor
   Eigen::VectorXd inv_pivot, force;   // n_z

@@ -1226,7 +1226,9 @@ TEST(Simulate, TheEpjOpeningOutputsAgreeWithItsTrajectory) {
   EXPECT_NEAR(r.epj_max_opening, widest, 1e-4);
   EXPECT_NEAR(r.t_epj_max_opening, t_widest, 2e-4);
   EXPECT_GE(r.t_epj_max_opening, r.t_release);
-  if (std::isfinite(r.t_relock)) EXPECT_LE(r.t_epj_max_opening, r.t_relock);
+  if (std::isfinite(r.t_relock)) {
+    EXPECT_LE(r.t_epj_max_opening, r.t_relock);
+  }
   const Epj& e = m.epj;
   const double cd = std::sqrt(e.l_oc * e.l_oc + e.l_od * e.l_od - 2 * e.l_oc * e.l_od * std::cos(e.phi0));
   EXPECT_NEAR(r.epj_preload, e.stiffness * (cd - e.natural_length), 1e-9 * e.stiffness);
