@@ -310,17 +310,17 @@ class ObjectReader {
   }
   double positive(std::string_view key) {
     const double v = number(key);
-    if (!(v > 0)) fail(key, "must be positive, got " + json(v).dump());
+    if (!obeys(NumberRule::positive, v)) fail(key, "must be positive, got " + json(v).dump());
     return v;
   }
   double positive(std::string_view key, double fallback) {
     const double v = number(key, fallback);
-    if (!(v > 0)) fail(key, "must be positive, got " + json(v).dump());
+    if (!obeys(NumberRule::positive, v)) fail(key, "must be positive, got " + json(v).dump());
     return v;
   }
   double non_negative(std::string_view key, double fallback) {
     const double v = number(key, fallback);
-    if (!(v >= 0)) fail(key, "must not be negative, got " + json(v).dump());
+    if (!obeys(NumberRule::non_negative, v)) fail(key, "must not be negative, got " + json(v).dump());
     return v;
   }
   bool boolean(std::string_view key, bool fallback) {
@@ -375,7 +375,7 @@ class ObjectReader {
     // hand us a non-finite double, and a huge literal overflows to infinity.
     if (!v.is_number()) fail(key, "expected a number, got " + type_name(v));
     const double d = v.get<double>();
-    if (!std::isfinite(d)) fail(key, "must be finite");
+    if (!obeys(NumberRule::finite, d)) fail(key, "must be finite");
     return d;
   }
 
@@ -600,14 +600,11 @@ class ModelBuilder {
     j.name = "epj";
     j.parent = e.body;
     j.child = e.module;
-    j.parent_point = rel(e.body, e.joint_point());
-    j.child_point = rel(e.module, e.module_joint_point());
     j.has_initial_angle = true;  // shut: module frame aligned with the body frame
     j.initial_angle = 0.0;
     model_.epj_joint = static_cast<int>(model_.joints.size());
     model_.joints.push_back(j);
-    model_.epj_spring = {"epj_spring", e.module, e.body, epj_point_c(model_), epj_point_d(model_), e.stiffness, e.natural_length,
-                         e.damping};
+    place_epj(model_);
   }
 
   void read_couplings(ObjectReader& root) {
@@ -839,6 +836,23 @@ int Model::joint_index(const std::string& name) const {
   for (std::size_t i = 0; i < joints.size(); ++i)
     if (joints[i].name == name) return static_cast<int>(i);
   return -1;
+}
+
+bool obeys(NumberRule rule, double value) {
+  switch (rule) {
+    case NumberRule::finite: return std::isfinite(value);
+    case NumberRule::positive: return std::isfinite(value) && value > 0;
+    case NumberRule::non_negative: return std::isfinite(value) && value >= 0;
+  }
+  return false;
+}
+
+void place_epj(Model& m) {
+  const Epj& e = m.epj;
+  Joint& j = m.joints[m.epj_joint];
+  j.parent_point = e.joint_point() - m.bodies[e.body].com;
+  j.child_point = e.module_joint_point() - m.bodies[e.module].com;
+  m.epj_spring = {"epj_spring", e.module, e.body, epj_point_c(m), epj_point_d(m), e.stiffness, e.natural_length, e.damping};
 }
 
 Model load_model(const json& document, const std::string& file) {

@@ -51,6 +51,15 @@ std::string name_pointer(const nlohmann::json& document, const std::string& poin
 void apply_override(nlohmann::json& document, const Override& o, const std::string& file);  // by name or index
 
 Model load_model(const nlohmann::json& document, const std::string& file);
+
+// The reader's rules for a number: finite, and positive or not negative where the format
+// says so. One definition for load_model and for a patch of a loaded model (patch.hpp).
+enum class NumberRule { finite, positive, non_negative };
+bool obeys(NumberRule rule, double value);
+
+// What the EPJ's settings (m.epj) derive: its joint's points on the body and the module and
+// its spring CD. load_model calls it, and so does a patch of those settings (patch.hpp).
+void place_epj(Model& m);
 Model load_model_file(const std::string& path, const std::vector<Override>& overrides = {});
 
 // load_model of `base` with the overrides applied, where a failure says what to change: one

@@ -1,6 +1,7 @@
 #include "engine.hpp"
 
 #include "core/load.hpp"
+#include "core/patch.hpp"
 #include "core/simulate.hpp"
 #include "csv.hpp"
 #include "files.hpp"
@@ -155,34 +156,42 @@ class ReorderWindow {
   std::uint64_t next_;
 };
 
-// One per thread: its own copy of the model document, whose swept values are overwritten in
-// place for every point (the pointers to them are resolved once).
+// One per thread: its own model, loaded once, into which each point's values are patched
+// (patch.hpp), and its own copy of the model document, whose swept values are overwritten in
+// place and loaded for a point the patch cannot set (the pointers to them resolved once).
 class PointEvaluator {
  public:
   PointEvaluator(const Study& study, const SimulateFn& simulate)
-      : study_(study), simulate_(simulate), document_(study.model_document), values_(study.axes.size()) {
+      : study_(study), simulate_(simulate), document_(study.model_document), values_(study.axes.size()),
+        base_(load_model(study.model_document, study.model_file)), patch_(base_, patch_targets(study)) {
     for (const auto& p : study.axis_pointers) slots_.push_back(&document_.at(p));
     for (const OutputField* f : study.outputs) {
       if (std::string_view(f->name) == kNoFlip) no_flip_ = f;
       if (std::string_view(f->name) == kEpjEnd) epj_end_ = f;
     }
+    if (patch_.patchable()) patched_.emplace(base_);
   }
 
   void evaluate(std::uint64_t index, Row& row) {
     study_.points.values(index, values_.data());
-    for (std::size_t a = 0; a < slots_.size(); ++a) {
-      if (study_.axes[a].boolean) *slots_[a] = values_[a] != 0;
-      else *slots_[a] = values_[a];
-    }
     row.no_flip = no_flip_ ? NoFlip::unknown : NoFlip::absent;
     row.epj_end = epj_end_ ? "nan" : "";
-    std::optional<Model> model;
-    try {
-      model.emplace(load_model(document_, study_.model_file));
-    } catch (const InputError& e) {
-      return failed(index, row, kInvalidModel, e.what() + culprit_axis());
-    } catch (const std::exception& e) {
-      return failed(index, row, kInternalError, std::string("loading the model: ") + e.what());
+    const Model* model = nullptr;
+    std::optional<Model> loaded;
+    if (patched_ && patch_.apply(*patched_, values_.data())) model = &*patched_;
+    else {
+      if (patched_) *patched_ = base_;  // the refused values may be half set
+      for (std::size_t a = 0; a < slots_.size(); ++a) {
+        if (study_.axes[a].boolean) *slots_[a] = values_[a] != 0;
+        else *slots_[a] = values_[a];
+      }
+      try {
+        model = &loaded.emplace(load_model(document_, study_.model_file));
+      } catch (const InputError& e) {
+        return failed(index, row, kInvalidModel, e.what() + culprit_axis());
+      } catch (const std::exception& e) {
+        return failed(index, row, kInternalError, std::string("loading the model: ") + e.what());
+      }
     }
     try {
       const Result r = simulate_(*model);
@@ -221,11 +230,20 @@ class PointEvaluator {
     format_row(row.text, index, study_, values_.data(), nullptr, status, message);
   }
 
+  static std::vector<PatchTarget> patch_targets(const Study& study) {
+    std::vector<PatchTarget> out;
+    for (const Axis& a : study.axes) out.push_back({a.param, a.boolean});
+    return out;
+  }
+
   const Study& study_;
   const SimulateFn& simulate_;
   nlohmann::json document_;
   std::vector<nlohmann::json*> slots_;
   std::vector<double> values_;
+  const Model base_;
+  const ModelPatch patch_;
+  std::optional<Model> patched_;
   const OutputField* no_flip_ = nullptr;
   const OutputField* epj_end_ = nullptr;
 };

@@ -2,6 +2,8 @@
 
 #include "outputs.hpp"
 
+#include "core/patch.hpp"
+
 #include <omp.h>
 
 #include <cstdint>
@@ -17,13 +19,36 @@ Model point_model(const nlohmann::json& base_document, const PointValues& values
 }
 
 PointEvaluator::PointEvaluator(nlohmann::json model_document, std::string model_file, SimulateFn simulate)
-    : document_(std::move(model_document)), model_file_(std::move(model_file)), simulate_(std::move(simulate)) {}
+    : document_(std::move(model_document)), model_file_(std::move(model_file)), simulate_(std::move(simulate)) {
+  try {
+    base_.emplace(load_model(document_, model_file_));
+  } catch (const std::exception&) {
+    // Every point loads the document then, and reports why it does not load.
+  }
+}
+
+std::optional<Model> PointEvaluator::patched_model(const PointValues& values) const {
+  if (!base_) return std::nullopt;
+  std::vector<PatchTarget> targets;
+  std::vector<double> numbers;
+  for (const Override& v : values) {
+    if (!v.value.is_number() && !v.value.is_boolean()) return std::nullopt;
+    targets.push_back({resolve_names(document_, v.pointer), v.value.is_boolean()});
+    numbers.push_back(v.value.is_boolean() ? double(v.value.get<bool>()) : v.value.get<double>());
+  }
+  const ModelPatch patch(*base_, targets);
+  if (!patch.patchable()) return std::nullopt;
+  std::optional<Model> model(*base_);
+  if (!patch.apply(*model, numbers.data())) return std::nullopt;
+  return model;
+}
 
 PointResult PointEvaluator::evaluate(const PointValues& values) const {
   PointResult out;
   std::optional<Model> model;
   try {
-    model.emplace(point_model(document_, values, model_file_));
+    model = patched_model(values);
+    if (!model) model.emplace(point_model(document_, values, model_file_));
   } catch (const InputError& e) {
     out.status = kInvalidModel;
     out.message = e.what();

@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -28,10 +29,10 @@ struct PointResult {
   bool simulated = false;
 };
 
-// The one place a point's Model is built: the base document with the point's values set,
-// loaded and validated like a model file (load_model). A faster derivation from an already
-// loaded base model can replace this function without touching its callers. Throws
-// InputError when the values make the model invalid.
+// A point's Model from its document: the base document with the point's values set, loaded
+// and validated like a model file (load_model). Throws InputError when the values make the
+// model invalid. PointEvaluator patches the values into its loaded base model instead where
+// it can (patch.hpp), which gives the same model.
 Model point_model(const nlohmann::json& base_document, const PointValues& values, const std::string& model_file);
 
 class PointEvaluator {
@@ -48,9 +49,14 @@ class PointEvaluator {
   const std::string& model_file() const { return model_file_; }
 
  private:
+  // The base model with the values patched in; nullopt where the patch cannot set them or
+  // refuses them (the point's document is loaded then).
+  std::optional<Model> patched_model(const PointValues& values) const;
+
   nlohmann::json document_;
   std::string model_file_;
   SimulateFn simulate_;
+  std::optional<Model> base_;  // the document's model, if it loads
 };
 
 }  // namespace jumpsim::sweep

@@ -74,9 +74,14 @@ void expect_pose_is_the_simulations_start(const std::string& model, const std::v
   EXPECT_NEAR(p["com"][0].get<double>(), row.at("com_x"), 1e-12);
   EXPECT_NEAR(p["com"][1].get<double>(), row.at("com_y"), 1e-12);
   EXPECT_NEAR(p["foot"]["at"][1].get<double>(), 0.0, 1e-9) << "the foot stands on the ground";
-  for (const json& c : p.at("contacts"))
-    if (c.at("initial")) EXPECT_NEAR(c["at"][1].get<double>(), 0.0, 1e-9) << c.at("name");
-  if (!p.at("epj").is_null()) EXPECT_NEAR(p["epj"]["spring_length"].get<double>(), row.at("spring_length"), 1e-12);
+  for (const json& c : p.at("contacts")) {
+    if (c.at("initial")) {
+      EXPECT_NEAR(c["at"][1].get<double>(), 0.0, 1e-9) << c.at("name");
+    }
+  }
+  if (!p.at("epj").is_null()) {
+    EXPECT_NEAR(p["epj"]["spring_length"].get<double>(), row.at("spring_length"), 1e-12);
+  }
 }
 
 TEST(CliPose, PoseJsonIsWhereTheSimulationStarts) {
