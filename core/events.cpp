@@ -141,8 +141,11 @@ double fill_guards(const Workspace& ws, const HybridState& h, double t, const Ro
 }  // namespace
 
 double evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eigen::VectorXd& q,
-                       const Eigen::VectorXd& v, double* g, const Eigen::VectorXd* step_forces, double* rates) {
-  const Rotations R(q);
+                       const Eigen::VectorXd& v, double* g, const Eigen::VectorXd* step_forces, double* rates,
+                       const Rotations* rotations) {
+  Rotations computed;
+  if (!rotations) computed.set(q);
+  const Rotations& R = rotations ? *rotations : computed;
   if (!needs_forces(ws.mode)) return fill_guards(ws, h, t, R, q, v, nullptr, g, rates);
   // Forces far from zero decide the guards' signs as well as the exact ones would.
   if (step_forces) {

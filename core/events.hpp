@@ -77,9 +77,10 @@ struct HybridState {
 // rates (if given) gets the time derivative of every distance guard of the mode.
 // Returns the smallest magnitude of a guard computed from forces (HUGE_VAL if the mode has
 // none, 0 if the forces could not be solved).
+// rotations (if given) are those of q, already computed.
 double evaluate_guards(Workspace& ws, const HybridState& h, double t, const Eigen::VectorXd& q,
                        const Eigen::VectorXd& v, double* out, const Eigen::VectorXd* step_forces = nullptr,
-                       double* rates = nullptr);
+                       double* rates = nullptr, const Rotations* rotations = nullptr);
 
 // The root functions CVODE watches in one phase. Each is the lowest of a set of guards of
 // one kind: the heights of the contacts off the ground, the normal forces of those on it,

@@ -58,6 +58,10 @@ struct Integrator {
   // energy), y and interpolated stay maximal (forward kinematics of it).
   bool joint = false;
   std::vector<double> joint_y, joint_atol;
+  // The maximal state (q, v) at the last step's end, as its last right-hand side built it
+  // (the root functions keep it there), at end_time (NaN: none kept).
+  std::vector<double> end_state;
+  double end_time = 0;
   double proj_tol = 1e-12;
   double rtol = 0;  // with the run's tolerance scale; the absolute tolerances are in atol
   struct Workspace* ws = nullptr;

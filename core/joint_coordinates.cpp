@@ -105,8 +105,12 @@ bool build(const Model& m, const Mode& mode, const RowLayout& layout, const Clus
     if (welded(m.stops[s].joint)) return fail(jc, "a held stop inside a weld");
     jc.multiplier_row.push_back(layout.stop_row[s]);
   }
+  jc.contact_rows.clear();
   for (std::size_t k = 0; k < m.contacts.size(); ++k)
-    if (layout.contact_row[k] >= 0) jc.multiplier_row.push_back(layout.contact_row[k]);
+    if (layout.contact_row[k] >= 0) {
+      jc.multiplier_row.push_back(layout.contact_row[k]);
+      jc.contact_rows.push_back(layout.contact_row[k]);
+    }
   Clusters& c = jc.multiplier_rows;
   c.count = nb;
   c.of_body.resize(nb);
@@ -259,7 +263,8 @@ void joint_state(const Model& m, const JointCoordinates& jc, const Eigen::Vector
 void maximal_state(const Model& m, JointCoordinates& jc, const double* z, const double* zdot, Eigen::VectorXd& q,
                    Eigen::VectorXd& v) {
   set_angles(jc, z, q);
-  set_arms(m, jc, Rotations(q));
+  jc.rotations.set(q);
+  set_arms(m, jc, jc.rotations);
   place_bodies(jc, z, q);
   propagate_velocity(jc, jc.arm[jc.root], zdot, v.data());
 }
@@ -421,8 +426,7 @@ void set_multipliers(const Model& m, Workspace& ws) {
   Vec2 reaction = Vec2::Zero();
   for (std::size_t b = 0; b < m.bodies.size(); ++b)
     reaction += Vec2(ws.a[3 * b], ws.a[3 * b + 1]) * m.bodies[b].mass - Vec2(ws.f[3 * b], ws.f[3 * b + 1]);
-  for (std::size_t k = 0; k < m.contacts.size(); ++k)
-    if (ws.layout.contact_row[k] >= 0) reaction.y() -= ws.lambda[ws.layout.contact_row[k]];
+  for (int row : jc.contact_rows) reaction.y() -= ws.lambda[row];
   ws.lambda[ws.layout.foot_row] = reaction.x();
   ws.lambda[ws.layout.foot_row + 1] = reaction.y();
 }
@@ -433,7 +437,8 @@ bool solve_tree(Workspace& ws, const double* z, const double* zdot, double* zddo
   JointCoordinates& jc = ws.joint;
   const int nz = NZ > 0 ? NZ : jc.count;
   set_angles(jc, z, ws.q);
-  const Rotations R(ws.q);
+  Rotations& R = jc.rotations;
+  R.set(ws.q);
   set_arms(m, jc, R);
   place_bodies(jc, z, ws.q);
   fill_linear_jacobian<NZ>(jc);

@@ -50,6 +50,7 @@ struct JointCoordinates {
   std::vector<int> coordinate_joint;  // per coordinate from root_coordinates on: its joint
   Clusters multiplier_rows;           // each body its own cluster; row: the layout's multiplier rows
   std::vector<int> multiplier_row;    // per multiplier row: its layout row
+  std::vector<int> contact_rows;      // the layout rows of the contacts on the ground
 
   // Constants of the mode's tree (size_scratch).
   using Solver = bool (*)(Workspace&, const double* z, const double* zdot, double* zddot);
@@ -58,6 +59,7 @@ struct JointCoordinates {
   Eigen::MatrixXd angular_mass;       // n_z x n_z: sum_b I_b (dw_b/dz)^T (dw_b/dz)
 
   // Scratch of the right-hand side, sized per mode.
+  Rotations rotations;                // of the last forward kinematics (right-hand side or maximal_state)
   std::vector<Vec2> parent_arm, arm;  // per body: R_parent parent_point, R point (world axes)
   Eigen::MatrixXd jacobian;           // n x n_z: dq/dz; its angular rows are constants of the mode
   Eigen::VectorXd bias;               // n: dJ/dt zdot, the accelerations at zddot = 0

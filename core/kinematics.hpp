@@ -26,7 +26,9 @@ constexpr int kMaxBodies = 64;  // the loader refuses more; keeps the hot path o
 // cos and sin of every body's angle, computed once per evaluation of the equations.
 class Rotations {
  public:
-  explicit Rotations(const VectorXd& q) { sin_cos(q.data() + 2, 3, static_cast<int>(q.size() / 3), s_.data(), c_.data()); }
+  Rotations() = default;
+  explicit Rotations(const VectorXd& q) { set(q); }
+  void set(const VectorXd& q) { sin_cos(q.data() + 2, 3, static_cast<int>(q.size() / 3), s_.data(), c_.data()); }
   Vec2 arm(int b, const Vec2& local) const {
     return {c_[b] * local.x() - s_[b] * local.y(), s_[b] * local.x() + c_[b] * local.y()};
   }

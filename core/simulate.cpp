@@ -109,6 +109,13 @@ bool forces_clear_over_step(const Integrator& I, const Workspace& ws, double t) 
   return true;
 }
 
+// At a step's end in joint coordinates: (q, v) as the step's last right-hand side built them.
+void keep_end_state(Integrator& I, const Workspace& ws, double t) {
+  std::copy(ws.q.data(), ws.q.data() + ws.n, I.end_state.begin());
+  std::copy(ws.v.data(), ws.v.data() + ws.n, I.end_state.begin() + ws.n);
+  I.end_time = t;
+}
+
 // The root functions under every method.
 int evaluate_roots(double t, const double* y, double* g, void* user) {
   Integrator& I = *static_cast<Integrator*>(user);
@@ -116,6 +123,7 @@ int evaluate_roots(double t, const double* y, double* g, void* user) {
   // At a step's end in joint coordinates the step's last right-hand side has just built this
   // state's (q, v) by forward kinematics (first same as last): it is not built again.
   if (!(I.joint && t == ws.step_lambda_time)) load_state(I, ws, y);
+  else keep_end_state(I, ws, t);
   // CVODE evaluates the guards at a step's end right after that step's last right-hand side,
   // and at the start of a phase (then exactly: no right-hand side has been evaluated).
   // Dormand-Prince evaluates them at a step's end right after the step's last stage, which is
@@ -129,8 +137,9 @@ int evaluate_roots(double t, const double* y, double* g, void* user) {
   // within one step is unseen either way: CVODE would meet it only if a trial time fell there.
   const bool reuse =
       !I.exact_force_guards && (t == ws.step_lambda_time || (!step_end && forces_clear_over_step(I, ws, t)));
-  const double closest = evaluate_guards(ws, *I.hybrid, t, ws.q, ws.v, I.guards.data(),
-                                         reuse ? &ws.step_lambda : nullptr, I.rates.data());
+  // In joint coordinates the forward kinematics that built (q, v) left their rotations.
+  const double closest = evaluate_guards(ws, *I.hybrid, t, ws.q, ws.v, I.guards.data(), reuse ? &ws.step_lambda : nullptr,
+                                         I.rates.data(), I.joint ? &ws.joint.rotations : nullptr);
   if (step_end && t != I.step_end.t) {
     std::swap(I.step_start, I.step_end);  // swaps the guards' storage too: no allocation
     I.step_end.t = t;
@@ -182,7 +191,7 @@ void keep_error(int, const char* module, const char* function, char* msg, void* 
 // Restarts CVODE at (t, I.y), for a new phase or a state projected back onto the manifold.
 // What it computed before (the last right-hand side's forces, the guard values) is stale.
 void restart(Integrator& I, Workspace& ws, double t) {
-  ws.step_lambda_time = I.guards_time = std::numeric_limits<double>::quiet_NaN();
+  ws.step_lambda_time = I.guards_time = I.end_time = std::numeric_limits<double>::quiet_NaN();
   I.step_start.t = I.step_end.t = std::numeric_limits<double>::quiet_NaN();
   if (I.mem) {
     check(CVodeReInit(I.mem, t, I.y), "CVodeReInit");
@@ -287,6 +296,7 @@ void create_integrator(Workspace& ws, const Model& m) {
     I.rk.resize(I.n, 2 * gt.count);
     I.joint_y.assign(2 * kMaxJointCoordinates + 1, 0.0);
     I.joint_atol.assign(2 * kMaxJointCoordinates + 1, 0.0);
+    I.end_state.assign(2 * ws.n, 0.0);
     I.rk.set_functions(evaluate_rhs, evaluate_roots, &I);
     ws.integrator = std::move(integ);
     return;
@@ -363,7 +373,13 @@ Advance advance(Integrator& I, double t_max, double& t_reached, std::string& fai
   if (!I.mem) {
     double* y = N_VGetArrayPointer(I.y);
     const RkFlag flag = I.rk.advance(t_max, t_reached, I.joint ? I.joint_y.data() : y);
-    if (I.joint && flag != RkFlag::failure) maximal_state_of(I, *I.ws, I.joint_y.data(), y);
+    if (I.joint && flag != RkFlag::failure) {
+      if (t_reached != I.end_time) maximal_state_of(I, *I.ws, I.joint_y.data(), y);
+      else {  // the step's end (or a root there, where the interpolant is the step's end state)
+        std::copy(I.end_state.begin(), I.end_state.end(), y);
+        y[2 * I.ws->n] = I.joint_y[2 * I.ws->joint.count];
+      }
+    }
     switch (flag) {
       case RkFlag::step: return Advance::step;
       case RkFlag::stop: return Advance::stop;
