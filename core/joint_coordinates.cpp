@@ -180,17 +180,6 @@ void set_angles(const JointCoordinates& jc, const double* z, Eigen::VectorXd& q)
   }
 }
 
-// The arms of the tree's joints (and the pinned foot's) in world axes at the angles R.
-void set_arms(const Model& m, JointCoordinates& jc, const Rotations& R) {
-  if (jc.pinned) jc.arm[jc.root] = R.arm(jc.root, m.foot.point.local);  // the foot from the root's CoM
-  for (std::size_t i = 1; i < jc.order.size(); ++i) {
-    const int b = jc.order[i];
-    const JointCoordinates::Link& l = jc.link[b];
-    jc.parent_arm[b] = R.arm(l.parent, l.parent_point);
-    jc.arm[b] = R.arm(b, l.point);
-  }
-}
-
 // The maximal velocities (3 per body) of the joint rates zdot: the tree's velocity
 // propagation, v_b = v_parent + w_parent x r_parent - w_b x r_b at the joint.
 void propagate_velocity(const JointCoordinates& jc, const Vec2& foot_arm, const double* zdot, double* v) {
@@ -216,15 +205,20 @@ void propagate_velocity(const JointCoordinates& jc, const Vec2& foot_arm, const 
   }
 }
 
-// The root's CoM from the foot anchor (pinned) or z, then the others along the tree.
-void place_bodies(const JointCoordinates& jc, const double* z, Eigen::VectorXd& q) {
+// The arms of the tree's joints (and the pinned foot's) in world axes at the angles R, and
+// the CoMs: the root's from the foot anchor (pinned) or z, then the others along the tree.
+void place_links(const Model& m, JointCoordinates& jc, const Rotations& R, const double* z, Eigen::VectorXd& q) {
   const int r = jc.root;
+  if (jc.pinned) jc.arm[r] = R.arm(r, m.foot.point.local);  // the foot from the root's CoM
   const Vec2 com = jc.pinned ? Vec2(jc.anchor - jc.arm[r]) : Vec2(z[0], z[1]);
   q[3 * r] = com.x();
   q[3 * r + 1] = com.y();
   for (std::size_t i = 1; i < jc.order.size(); ++i) {
-    const int b = jc.order[i], p = jc.link[b].parent;
-    const Vec2 c = body_com(q, p) + jc.parent_arm[b] - jc.arm[b];
+    const int b = jc.order[i];
+    const JointCoordinates::Link& l = jc.link[b];
+    jc.parent_arm[b] = R.arm(l.parent, l.parent_point);
+    jc.arm[b] = R.arm(b, l.point);
+    const Vec2 c = body_com(q, l.parent) + jc.parent_arm[b] - jc.arm[b];
     q[3 * b] = c.x();
     q[3 * b + 1] = c.y();
   }
@@ -264,8 +258,7 @@ void maximal_state(const Model& m, JointCoordinates& jc, const double* z, const 
                    Eigen::VectorXd& v) {
   set_angles(jc, z, q);
   jc.rotations.set(q);
-  set_arms(m, jc, jc.rotations);
-  place_bodies(jc, z, q);
+  place_links(m, jc, jc.rotations, z, q);
   propagate_velocity(jc, jc.arm[jc.root], zdot, v.data());
 }
 
@@ -439,8 +432,7 @@ bool solve_tree(Workspace& ws, const double* z, const double* zdot, double* zddo
   set_angles(jc, z, ws.q);
   Rotations& R = jc.rotations;
   R.set(ws.q);
-  set_arms(m, jc, R);
-  place_bodies(jc, z, ws.q);
+  place_links(m, jc, R, z, ws.q);
   fill_linear_jacobian<NZ>(jc);
   jacobian_times<NZ>(jc, zdot, nullptr, ws.v.data());
   centripetal_bias(jc, ws.v);

@@ -229,7 +229,8 @@ double joint_error_norm(const double* error, const double* y_new, void* user) {
       dv += jc.jacobian(i, k) * error[nz + k];
     }
     const double sq = atol[i] + I.rtol * std::abs(ws.q[i]), sv = atol[n + i] + I.rtol * std::abs(ws.v[i]);
-    sum += (dq / sq) * (dq / sq) + (dv / sv) * (dv / sv);
+    const double inverse = 1.0 / (sq * sv);  // one division for both
+    sum += ((dq * sv) * (dq * sv) + (dv * sq) * (dv * sq)) * (inverse * inverse);
   }
   const double se = atol[2 * n] + I.rtol * std::abs(y_new[2 * nz]), de = error[2 * nz] / se;
   sum += de * de;
