@@ -7,6 +7,9 @@
 //                               stored result: point values, model document, load_model,
 //                               row formatting, reorder window, CSV writing
 //   BM_LoadModel                load_model alone on the study's point documents
+//   BM_PatchModel/...           what the engine does instead: the point's values patched into
+//                               the thread's copy of the loaded model (core/patch.hpp);
+//                               epj_pin also moves the EPJ's pin (the pose assembled again)
 //   BM_Simulate/fresh           a fresh Workspace (and CVODE memory) per point + simulate
 //   BM_Simulate/rebound         sweep::simulate_point: the thread's workspace rebound to each
 //                               point's model (what the engine does)
@@ -14,6 +17,7 @@
 // Engine overhead per point = BM_EngineOverhead + (rebound - reused); its share of a
 // simulation is that over BM_Simulate/reused, all per point.
 #include "core/load.hpp"
+#include "core/patch.hpp"
 #include "core/simulate.hpp"
 #include "sweep/engine.hpp"
 #include "sweep/study.hpp"
@@ -25,6 +29,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <stdexcept>
 
 namespace {
 
@@ -102,6 +107,26 @@ void BM_LoadModel(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 
+void BM_PatchModel(benchmark::State& state, bool pin) {
+  const Fixture& f = fixture();
+  const jumpsim::Model base = jumpsim::load_model(f.documents[0], "prototype.json");
+  std::vector<jumpsim::PatchTarget> targets{{"/epj/stiffness"}, {"/epj/enabled", true}};
+  if (pin) targets.insert(targets.end(), {{"/epj/joint_x"}, {"/epj/joint_y"}});
+  const jumpsim::ModelPatch patch(base, targets);
+  if (!patch.patchable()) throw std::runtime_error("not patchable: " + patch.unpatchable());
+  jumpsim::Model m = base;
+  std::vector<double> values{0.0, 1.0, base.epj.joint_x, base.epj.joint_y};
+  std::size_t i = 0;
+  for (auto _ : state) {
+    values[0] = 500.0 + 12.5 * static_cast<double>(i % 201);
+    values[2] = base.epj.joint_x + 1e-4 * static_cast<double>(i % 2);
+    if (!patch.apply(m, values.data())) throw std::runtime_error("a patch refused");
+    benchmark::DoNotOptimize(m.initial_q.data());
+    ++i;
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
 enum class WorkspaceUse { fresh, rebound, reused };
 
 void BM_Simulate(benchmark::State& state, WorkspaceUse use) {
@@ -131,6 +156,8 @@ void BM_Simulate(benchmark::State& state, WorkspaceUse use) {
 BENCHMARK(BM_Throughput)->ArgName("threads")->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_EngineOverhead)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LoadModel)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_PatchModel, spring, false)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_PatchModel, epj_pin, true)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Simulate, fresh, WorkspaceUse::fresh)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
 BENCHMARK_CAPTURE(BM_Simulate, rebound, WorkspaceUse::rebound)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
 BENCHMARK_CAPTURE(BM_Simulate, reused, WorkspaceUse::reused)->Unit(benchmark::kMicrosecond)->MinTime(2.0);

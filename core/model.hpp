@@ -154,9 +154,9 @@ struct SolverSettings {
   // absolute tolerances and rtol is only a floor far below them. They bound the integrator's
   // estimate of each step's local error. Dormand-Prince's estimate is that of its embedded
   // 4th-order solution while it carries on with the 5th-order one, so its error is far below
-  // them: at these defaults (10x CVODE's former ones) omega_final of the prototype's variants
-  // is within 1e-8 rad/s of a converged run (OmegaFinalIsWithin1e7OfTheTightReference); at
-  // 100x, a backward flip with the module on a stop was 4e-7 off. CVODE's Adams estimates the
+  // them: at the prototype's 1e-9 m and 1e-7 m/s omega_final of its variants is within 4e-8
+  // rad/s of a converged run (OmegaFinalIsWithin1e7OfTheTightReference); at 100x these
+  // defaults (10x CVODE's former ones), a backward flip with the module on a stop was 4e-7 off. CVODE's Adams estimates the
   // error of the solution it keeps and needs tolerances 10 to 100 times tighter for as much.
   double rtol = 1e-11;
   double atol_position = 3e-10;  // m and rad
