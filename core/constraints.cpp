@@ -20,6 +20,12 @@ Mode initial_mode(const Model& model) {
 
 RowLayout layout_rows(const Model& model, const Mode& mode) {
   RowLayout l;
+  layout_rows(model, mode, l);
+  return l;
+}
+
+void layout_rows(const Model& model, const Mode& mode, RowLayout& l) {
+  l.epj_row = l.foot_row = -1;
   l.rows = 2 * static_cast<int>(model.joints.size()) + static_cast<int>(model.couplings.size());
   if (model.has_epj() && mode.epj != EpjState::open) l.epj_row = l.rows++;
   l.stop_row.assign(model.stops.size(), -1);
@@ -33,7 +39,6 @@ RowLayout layout_rows(const Model& model, const Mode& mode) {
   l.contact_row.assign(model.contacts.size(), -1);
   for (std::size_t c = 0; c < model.contacts.size(); ++c)
     if (mode.contact_active[c]) l.contact_row[c] = l.rows++;
-  return l;
 }
 
 void rows_by_body(const Model& model, const RowLayout& layout, std::vector<std::vector<int>>& out) {

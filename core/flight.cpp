@@ -100,6 +100,7 @@ ClearWindow clear_window(const Ballistic& b, double reach) {
 
 Touchdown find_touchdown(const Model& m, const Ballistic& b, double t_end) {
   std::vector<FlightPoint> pts;
+  pts.reserve(m.contacts.size() + 1);
   auto add = [&](int contact, const BodyPoint& p) {
     pts.push_back({contact, world_point(b.q0, p.body, p.local) - b.com0});
   };

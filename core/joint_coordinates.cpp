@@ -5,6 +5,7 @@
 #include "ldlt.hpp"
 #include "workspace.hpp"
 
+#include <array>
 #include <limits>
 #include <utility>
 
@@ -42,13 +43,15 @@ bool build(const Model& m, const Mode& mode, const RowLayout& layout, const Clus
   jc.count = jc.root_coordinates;
   jc.coordinate_joint.clear();
 
-  std::vector<int> coupling_of(nj, -1);
+  // Per joint, on the stack: the joints form a tree (check_tree), so there are fewer than kMaxBodies.
+  std::array<int, kMaxBodies> coupling_of;
+  coupling_of.fill(-1);
   for (std::size_t c = 0; c < m.couplings.size(); ++c) {
     if (coupling_of[m.couplings[c].joint] >= 0) return fail(jc, "two couplings on one joint");
     coupling_of[m.couplings[c].joint] = static_cast<int>(c);
   }
   auto welded = [&](int j) { return welds.of_body[m.joints[j].parent] == welds.of_body[m.joints[j].child]; };
-  std::vector<AngleRelation> relation(nj);
+  std::array<AngleRelation, kMaxBodies> relation{};
   for (int j = 0; j < nj; ++j) {
     if (welded(j)) relation[j] = {-1, 0.0, weld_angle(m, mode, j)};
     else if (coupling_of[j] < 0) {
@@ -69,7 +72,7 @@ bool build(const Model& m, const Mode& mode, const RowLayout& layout, const Clus
   // The tree: breadth first from the root along the joints.
   jc.link.assign(nb, JointCoordinates::Link{});
   jc.order.assign(1, jc.root);
-  std::vector<std::uint8_t> reached(nb, 0), used(nj, 0);
+  std::array<std::uint8_t, kMaxBodies> reached{}, used{};
   reached[jc.root] = 1;
   for (std::size_t i = 0; i < jc.order.size(); ++i) {
     const int p = jc.order[i];

@@ -45,5 +45,6 @@ struct RowLayout {
 
 Mode initial_mode(const Model& model);
 RowLayout layout_rows(const Model& model, const Mode& mode);
+void layout_rows(const Model& model, const Mode& mode, RowLayout& out);  // reusing out's storage
 
 }  // namespace jumpsim

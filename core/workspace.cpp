@@ -27,7 +27,7 @@ void Workspace::bind(const Model& m) {
 
 void Workspace::set_mode(const Mode& new_mode) {
   mode = new_mode;
-  layout = layout_rows(*model, mode);
+  layout_rows(*model, mode, layout);
   const int m = layout.rows;
   constraints.J.resize(m, n);
   constraints.c.resize(m);
