@@ -772,7 +772,9 @@ long peak_rss_kb(const TempDir& dir, std::uint64_t points) {
 TEST(SweepMemory, StaysFlatOverALongStudy) {
   const TempDir dir;
   dir.write("block.json", jammed_block().dump());
-  const std::uint64_t small = 10000, large = kSanitized ? 40000 : 200000;
+  // Under AddressSanitizer the small run starts past the points that fill its 8 MB quarantine
+  // (about 20,000 of these: a point frees little), so that the quarantine is not counted as growth.
+  const std::uint64_t small = kSanitized ? 40000 : 10000, large = kSanitized ? 160000 : 200000;
   const long rss_small = peak_rss_kb(dir, small), rss_large = peak_rss_kb(dir, large);
   RecordProperty("peak_rss_kb_small", static_cast<int>(rss_small));
   RecordProperty("peak_rss_kb_large", static_cast<int>(rss_large));
