@@ -174,15 +174,21 @@ Override parse_override(const std::string& assignment, const std::string& file) 
   return o;
 }
 
-std::string resolve_names(const json& document, const std::string& pointer) {
+bool pointer_tokens(const std::string& pointer, std::vector<std::string>& tokens) {
   json::json_pointer parsed;
   try {
     parsed = json::json_pointer(pointer);
   } catch (const json::exception&) {
-    return pointer;  // not a pointer: the caller's own check reports it
+    return false;
   }
-  std::vector<std::string> tokens;
+  tokens.clear();
   for (json::json_pointer p = parsed; !p.empty(); p = p.parent_pointer()) tokens.insert(tokens.begin(), p.back());
+  return true;
+}
+
+std::string resolve_names(const json& document, const std::string& pointer) {
+  std::vector<std::string> tokens;
+  if (!pointer_tokens(pointer, tokens)) return pointer;  // not a pointer: the caller's own check reports it
   json::json_pointer out;
   const json* node = &document;
   bool renamed = false;
@@ -210,15 +216,8 @@ std::string resolve_names(const json& document, const std::string& pointer) {
 }
 
 std::string name_pointer(const json& document, const std::string& pointer) {
-  const std::string indexed = resolve_names(document, pointer);
-  json::json_pointer parsed;
-  try {
-    parsed = json::json_pointer(indexed);
-  } catch (const json::exception&) {
-    return pointer;
-  }
   std::vector<std::string> tokens;
-  for (json::json_pointer p = parsed; !p.empty(); p = p.parent_pointer()) tokens.insert(tokens.begin(), p.back());
+  if (!pointer_tokens(resolve_names(document, pointer), tokens)) return pointer;
   auto is_index = [](const std::string& t) { return !t.empty() && t.size() < 10 && t.find_first_not_of("0123456789") == std::string::npos; };
   json::json_pointer out;
   const json* node = &document;

@@ -41,6 +41,9 @@ struct Override {
   nlohmann::json value;
 };
 Override parse_override(const std::string& assignment, const std::string& file);
+// The reference tokens of a JSON pointer, unescaped ("/a~1b/0" -> {"a/b", "0"}); false if it
+// is not one.
+bool pointer_tokens(const std::string& pointer, std::vector<std::string>& tokens);
 // The pointer with every named element of an array spelt as its index: /bodies/body/mass is
 // /bodies/0/mass when bodies[0] has "name": "body" (bodies, joints, springs, stops, couplings;
 // a body's points are an object, named already). A number is always an index.

@@ -4,24 +4,12 @@
 #include "load.hpp"
 
 #include <cstdlib>
+#include <string>
+#include <vector>
 
 namespace jumpsim {
 
 namespace {
-
-// "/torsion_springs/0/stiffness" -> {"torsion_springs", "0", "stiffness"}. The patched keys
-// hold no '~' or '/', so a token with an escape matches none of them.
-std::vector<std::string> tokens_of(const std::string& pointer) {
-  std::vector<std::string> out;
-  if (pointer.empty() || pointer[0] != '/') return out;
-  std::size_t start = 1;
-  for (;;) {
-    const std::size_t end = pointer.find('/', start);
-    out.push_back(pointer.substr(start, end == std::string::npos ? std::string::npos : end - start));
-    if (end == std::string::npos) return out;
-    start = end + 1;
-  }
-}
 
 // An array index as the document spells it (digits, no leading zero), below size; else -1.
 int index_of(const std::string& token, std::size_t size) {
@@ -56,24 +44,23 @@ ModelPatch::ModelPatch(const Model& base, const std::vector<PatchTarget>& target
   for (const PatchTarget& t : targets) {
     Setter s{Field::gravity};
     if (!compile(base, t, s)) {
-      patchable_ = false;
-      unpatchable_ = t.pointer;
-      setters_.clear();
-      places_epj_ = assembles_ = false;
+      refuse(t.pointer);
       return;
     }
     setters_.push_back(s);
   }
-  if (places_epj_ && epj_pin_meets_contact(base)) {
-    patchable_ = false;
-    unpatchable_ = "/epj/joint_x";
-    setters_.clear();
-    places_epj_ = assembles_ = false;
-  }
+  if (places_epj_ && epj_pin_meets_contact(base)) refuse("/epj/joint_x");
+}
+
+void ModelPatch::refuse(const std::string& pointer) {
+  patchable_ = places_epj_ = assembles_ = false;
+  unpatchable_ = pointer;
+  setters_.clear();
 }
 
 bool ModelPatch::compile(const Model& m, const PatchTarget& target, Setter& out) {
-  const std::vector<std::string> k = tokens_of(target.pointer);
+  std::vector<std::string> k;
+  if (!pointer_tokens(target.pointer, k)) return false;
   const auto set = [&](Field field, int index = -1) {
     out = {field, index};
     return !target.boolean || field == Field::epj_enabled;

@@ -46,6 +46,7 @@ class ModelPatch {
     int index = -1;  // the body, joint or torsion spring
   };
   bool compile(const Model& base, const PatchTarget& target, Setter& out);
+  void refuse(const std::string& pointer);  // every point is loaded
 
   std::vector<Setter> setters_;
   bool patchable_ = true, places_epj_ = false, assembles_ = false;
