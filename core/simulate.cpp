@@ -663,17 +663,20 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
     }
     if (flag == Advance::root) {
       if (!resolve_closest_approach(t, t_reached)) {
-        // A near miss: nothing happens, but CVODE must start afresh from the minimum. Carried
-        // on instead, it checks the root functions at the root and just past it, and one that
-        // is zero at both (the rate of a distance that a reset has just released, zero to
-        // rounding, whose spurious minimum this was) makes it fail (CV_ILL_INPUT).
-        sample_until(t_reached, false);  // the interpolant is gone after the restart
-        account();
+        // A near miss: nothing happens. Dormand-Prince carries on searching the rest of its
+        // step from the minimum. CVODE must start afresh there: carried on, it checks the root
+        // functions at the root and just past it, and one that is zero at both (the rate of a
+        // distance that a reset has just released, zero to rounding, whose spurious minimum
+        // this was) makes it fail (CV_ILL_INPUT).
+        sample_until(t_reached, false);  // the interpolant is gone after a restart
         t = t_reached;
         q = Eigen::Map<const Eigen::VectorXd>(y, ws_.n);
         v = Eigen::Map<const Eigen::VectorXd>(y + ws_.n, ws_.n);
         track_opening(t, q, v, true);
-        restart(I, ws_, t);
+        if (I.mem) {
+          account();
+          restart(I, ws_, t);
+        }
         continue;
       }
       sample_until(t_reached, false);  // the rows before the event, in time order
