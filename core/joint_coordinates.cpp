@@ -11,7 +11,7 @@
 
 namespace jumpsim {
 
-void select_tree_solver(JointCoordinates& jc);  // jc.solve for jc.count
+void select_tree_solver(JointCoordinates& jc);  // jc.solve and jc.finish for jc.count
 
 namespace {
 
@@ -139,6 +139,7 @@ void size_scratch(const Model& m, JointCoordinates& jc) {
   jc.mass.setZero(nz, nz);
   jc.inv_pivot.setZero(nz);
   jc.force.setZero(nz);
+  jc.accelerations.setZero(nz);
   jc.rows.J.setZero(nr, n);
   jc.rows.c.setZero(nr);
   jc.rows.gamma.setZero(nr);
@@ -446,26 +447,39 @@ bool solve_tree(Workspace& ws, const double* z, const double* zdot, double* zddo
   std::copy(jc.force.data(), jc.force.data() + nz, zddot);
   ldlt_solve<NZ>(jc.mass.data(), jc.inv_pivot.data(), nz, zddot);
   if (jc.multiplier_rows.rows > 0 && !add_multiplier_rows<NZ>(m, ws, R, zddot)) return false;
-  jacobian_times<NZ>(jc, zddot, jc.bias.data(), ws.a.data());
-  set_multipliers(m, ws);
+  std::copy(zddot, zddot + nz, jc.accelerations.data());
   return true;
 }
 
+template <int NZ>
+void finish_tree(Workspace& ws) {
+  jacobian_times<NZ>(ws.joint, ws.joint.accelerations.data(), ws.joint.bias.data(), ws.a.data());
+  set_multipliers(*ws.model, ws);
+}
+
 template <int... Sizes>
-JointCoordinates::Solver tree_solver(std::integer_sequence<int, Sizes...>, int nz) {
-  JointCoordinates::Solver out = solve_tree<0>;
-  ((nz == Sizes + 1 && (out = solve_tree<Sizes + 1>, true)) || ...);
-  return out;
+void select_tree_kernels(std::integer_sequence<int, Sizes...>, JointCoordinates& jc) {
+  jc.solve = solve_tree<0>;
+  jc.finish = finish_tree<0>;
+  ((jc.count == Sizes + 1 && (jc.solve = solve_tree<Sizes + 1>, jc.finish = finish_tree<Sizes + 1>, true)) || ...);
 }
 
 }  // namespace
 
-bool solve_joint_dynamics(Workspace& ws, const double* z, const double* zdot, double* zddot) {
+bool solve_joint_accelerations(Workspace& ws, const double* z, const double* zdot, double* zddot) {
   return ws.joint.solve(ws, z, zdot, zddot);
 }
 
+void finish_joint_dynamics(Workspace& ws) { ws.joint.finish(ws); }
+
+bool solve_joint_dynamics(Workspace& ws, const double* z, const double* zdot, double* zddot) {
+  if (!solve_joint_accelerations(ws, z, zdot, zddot)) return false;
+  finish_joint_dynamics(ws);
+  return true;
+}
+
 void select_tree_solver(JointCoordinates& jc) {
-  jc.solve = tree_solver(std::make_integer_sequence<int, kFixedCoordinates>(), jc.count);
+  select_tree_kernels(std::make_integer_sequence<int, kFixedCoordinates>(), jc);
 }
 
 }  // namespace jumpsim

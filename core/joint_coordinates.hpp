@@ -55,6 +55,7 @@ struct JointCoordinates {
   // Constants of the mode's tree (size_scratch).
   using Solver = bool (*)(Workspace&, const double* z, const double* zdot, double* zddot);
   Solver solve = nullptr;             // the right-hand side, for this count of coordinates
+  void (*finish)(Workspace&) = nullptr;  // its maximal outputs
   std::vector<double> mass_diagonal;  // n: m, m, I per body
   Eigen::MatrixXd angular_mass;       // n_z x n_z: sum_b I_b (dw_b/dz)^T (dw_b/dz)
 
@@ -65,6 +66,7 @@ struct JointCoordinates {
   Eigen::VectorXd bias;               // n: dJ/dt zdot, the accelerations at zddot = 0
   Eigen::MatrixXd mass;               // M_z, then its factor
   Eigen::VectorXd inv_pivot, force;   // n_z
+  Eigen::VectorXd accelerations;      // n_z: zddot of the last right-hand side
   ConstraintEval rows;                // the multiplier rows in maximal coordinates
   std::vector<Vec2> zero_offset;      // per body (ClusterFrame of multiplier_rows)
   std::vector<double> rate;           // per body: angular velocity
@@ -92,5 +94,10 @@ void maximal_state(const Model& model, JointCoordinates& jc, const double* z, co
 // for the rows the guards read (the multiplier rows and the pinned foot; NaN for the rows
 // the tree satisfies). False if the multiplier rows are degenerate. Allocation-free.
 bool solve_joint_dynamics(Workspace& ws, const double* z, const double* zdot, double* zddot);
+
+// The same in two parts, for an integrator whose inner stages need only zddot: the first
+// fills zddot, q, v, f and the dissipation; the second a and lambda of the last first part.
+bool solve_joint_accelerations(Workspace& ws, const double* z, const double* zdot, double* zddot);
+void finish_joint_dynamics(Workspace& ws);
 
 }  // namespace jumpsim

@@ -64,13 +64,15 @@ void maximal_state_of(const Integrator& I, Workspace& ws, const double* y, doubl
 }
 
 // The right-hand side in joint coordinates: y = (z, zdot, dissipated energy).
+// Only a step's last stage, at its end, has its accelerations and forces in maximal
+// coordinates read (by the guards): they are finished there (finish_step_forces).
 int evaluate_joint_rhs(double t, const double* y, double* out, Workspace& ws) {
   const int nz = ws.joint.count;
-  if (!solve_joint_dynamics(ws, y, y + nz, out + nz)) {
+  if (!solve_joint_accelerations(ws, y, y + nz, out + nz)) {
     ws.step_lambda_time = std::numeric_limits<double>::quiet_NaN();
     return 1;
   }
-  ws.step_lambda = ws.lambda;
+  ws.step_lambda_pending = true;
   ws.step_lambda_time = t;
   std::copy(y + nz, y + 2 * nz, out);
   out[2 * nz] = ws.dissipation;
@@ -109,11 +111,16 @@ bool forces_clear_over_step(const Integrator& I, const Workspace& ws, double t) 
   return true;
 }
 
-// At a step's end in joint coordinates: (q, v) as the step's last right-hand side built them.
-void keep_end_state(Integrator& I, const Workspace& ws, double t) {
+// At a step's end in joint coordinates: (q, v) as the step's last right-hand side built them,
+// and its accelerations and forces in maximal coordinates.
+void keep_end_state(Integrator& I, Workspace& ws, double t) {
   std::copy(ws.q.data(), ws.q.data() + ws.n, I.end_state.begin());
   std::copy(ws.v.data(), ws.v.data() + ws.n, I.end_state.begin() + ws.n);
   I.end_time = t;
+  if (!ws.step_lambda_pending) return;
+  finish_joint_dynamics(ws);
+  ws.step_lambda = ws.lambda;
+  ws.step_lambda_pending = false;
 }
 
 // The root functions under every method.
@@ -192,6 +199,7 @@ void keep_error(int, const char* module, const char* function, char* msg, void* 
 // What it computed before (the last right-hand side's forces, the guard values) is stale.
 void restart(Integrator& I, Workspace& ws, double t) {
   ws.step_lambda_time = I.guards_time = I.end_time = std::numeric_limits<double>::quiet_NaN();
+  ws.step_lambda_pending = false;
   I.step_start.t = I.step_end.t = std::numeric_limits<double>::quiet_NaN();
   if (I.mem) {
     check(CVodeReInit(I.mem, t, I.y), "CVodeReInit");

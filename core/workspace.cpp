@@ -35,6 +35,7 @@ void Workspace::set_mode(const Mode& new_mode) {
   lambda.resize(m);
   step_lambda.resize(m);
   step_lambda_time = std::numeric_limits<double>::quiet_NaN();
+  step_lambda_pending = false;
   row_scratch.resize(m);
   A.resize(m, m);
   inv_pivot.resize(m);

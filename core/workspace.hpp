@@ -61,6 +61,7 @@ struct Workspace {
   // mode), for the guards at the end of the same step (evaluate_guards).
   Eigen::VectorXd step_lambda;
   double step_lambda_time = 0;
+  bool step_lambda_pending = false;  // in joint coordinates: step_lambda still to be finished from the last one
 
   std::unique_ptr<Integrator> integrator;
 };
