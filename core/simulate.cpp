@@ -627,9 +627,11 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
   // still open, no relock before landing) would drift past the 1e-9 m the results promise.
   // So such a phase checks the drift at the first step's end past every kDriftCheck seconds
   // and, once it passes kDriftLimit, is projected back onto the manifold and restarted there.
-  // Stance phases end within tens of ms at a few 1e-10 m; BDF projects after every step.
+  // Stance phases end within tens of ms at a few 1e-10 m; BDF projects after every step. In
+  // joint coordinates the tree's joints hold by construction, so only multiplier rows drift.
   constexpr double kDriftCheck = 2e-3, kDriftLimit = 3e-10;  // s, m
-  const bool watch_drift = m_.solver.method != IntegrationMethod::bdf && h_.airborne;
+  const bool exact_rows = I.joint && ws_.joint.multiplier_rows.rows == 0;
+  const bool watch_drift = m_.solver.method != IntegrationMethod::bdf && h_.airborne && !exact_rows;
   double next_drift_check = t + kDriftCheck;
   // One step at a time (CV_ONE_STEP): at every step's end the disarmed guards are armed, the
   // trajectory is sampled up to it (interpolated, as CV_NORMAL would) and the drift checked.
