@@ -714,10 +714,14 @@ bool Run::integrate_phase(double& t, Eigen::VectorXd& q, Eigen::VectorXd& v) {
         if (opt_.trajectory) sample(t, q, v, false);  // the apex row
         continue;
       }
-      // The interpolated root state is within tolerance of the manifold; put it exactly on it.
-      r_.max_constraint_residual = std::max(r_.max_constraint_residual, project_positions(ws_, q, 0.0, 0));
-      project_positions(ws_, q, I.proj_tol);
-      project_velocities(ws_, q, v);
+      // The interpolated root state is within tolerance of the manifold; put it exactly on it
+      // (in joint coordinates without multiplier rows it is there to rounding already).
+      const double residual = project_positions(ws_, q, 0.0, 0);
+      r_.max_constraint_residual = std::max(r_.max_constraint_residual, residual);
+      if (!exact_rows) {
+        if (residual > I.proj_tol) project_positions(ws_, q, I.proj_tol);
+        project_velocities(ws_, q, v);
+      }
       track_opening(t, q, v, true);
       if (opt_.trajectory) sample(t, q, v, false);
       bool impact = false;
