@@ -250,7 +250,7 @@ double joint_error_norm(const double* error, const double* y_new, void* user) {
 // position and velocity tolerances apply to z and zdot as they do to q and v).
 void choose_coordinates(Integrator& I, Workspace& ws, const Model& m, double max_step) {
   if (I.mem) return;
-  I.joint = m.solver.coordinates == Coordinates::joint && ws.joint.supported;
+  I.joint = m.solver.coordinates == Coordinates::joint && ws.joint_coordinates().supported;
   const int size = I.joint ? 2 * ws.joint.count + 1 : I.n;
   if (I.rk.size() != size) I.rk.resize(size, static_cast<int>(I.roots.size()));
   const double* atol = N_VGetArrayPointer(I.atol);

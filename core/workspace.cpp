@@ -54,7 +54,13 @@ void Workspace::set_mode(const Mode& new_mode) {
   merged.inv_pivot.resize(mr);
   merged.offset.assign(model->bodies.size(), Vec2::Zero());
   merged.rate.assign(k, 0.0);
-  build_joint_coordinates(*model, mode, layout, merged.clusters, joint);
+  joint_current = false;
+}
+
+JointCoordinates& Workspace::joint_coordinates() {
+  if (!joint_current) build_joint_coordinates(*model, mode, layout, merged.clusters, joint);
+  joint_current = true;
+  return joint;
 }
 
 Workspace::~Workspace() = default;

@@ -56,7 +56,12 @@ struct Workspace {
     std::vector<double> rate;                    // per cluster (ClusterFrame)
   } merged;
   // The mode in joint coordinates (joint_coordinates.hpp), for dopri5's right-hand side.
+  // Built by the first joint_coordinates() after a mode change, at the start of a phase, so
+  // that the modes an event's settling passes through and the closed-form flight never build
+  // it; within the phase, `joint` is what that call returned.
+  JointCoordinates& joint_coordinates();
   JointCoordinates joint;
+  bool joint_current = false;  // joint is the current mode's
   // The constraint forces of CVODE's last right-hand side and its time (NaN: none in this
   // mode), for the guards at the end of the same step (evaluate_guards).
   Eigen::VectorXd step_lambda;

@@ -59,9 +59,10 @@ TEST(DynamicsAllocation, RightHandSideGuardsAndProjectionAllocateNothing) {
   ASSERT_TRUE(solve_dynamics(ws, q, v));
   Eigen::VectorXd qp = q, vp = v;
   // The right-hand side in joint coordinates and the forward kinematics of the root functions.
-  ASSERT_TRUE(ws.joint.supported);
-  std::vector<double> z(ws.joint.count), zdot(ws.joint.count), zddot(ws.joint.count);
-  joint_state(m, ws.joint, q, v, z.data(), zdot.data());
+  const JointCoordinates& jc = ws.joint_coordinates();  // built at a phase's start, which allocates
+  ASSERT_TRUE(jc.supported);
+  std::vector<double> z(jc.count), zdot(jc.count), zddot(jc.count);
+  joint_state(m, jc, q, v, z.data(), zdot.data());
   Eigen::VectorXd qz = q, vz = v;
   counting = true;
   allocations = 0;

@@ -86,7 +86,7 @@ std::vector<NamedMode> prototype_modes(const Model& m) {
 // coordinates and rates about it, projected onto the multiplier rows.
 void random_state(Workspace& ws, std::mt19937& rng, Eigen::VectorXd& q, Eigen::VectorXd& v) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  const JointCoordinates& jc = ws.joint;
+  const JointCoordinates& jc = ws.joint_coordinates();
   std::vector<double> z(jc.count), zdot(jc.count);
   q = ws.model->initial_q;
   v = Eigen::VectorXd::Zero(ws.n);
@@ -95,7 +95,7 @@ void random_state(Workspace& ws, std::mt19937& rng, Eigen::VectorXd& q, Eigen::V
     z[k] += 0.02 * u(rng);
     zdot[k] = 2.0 * u(rng);
   }
-  maximal_state(*ws.model, ws.joint, z.data(), zdot.data(), q, v);
+  maximal_state(*ws.model, ws.joint_coordinates(), z.data(), zdot.data(), q, v);
   project_positions(ws, q, 1e-15, 20);
   project_velocities(ws, q, v);
 }
@@ -106,7 +106,8 @@ void expect_joint_dynamics_match(const Model& m, const NamedMode& nm, int sample
   SCOPED_TRACE(nm.name);
   Workspace ws(m);
   ws.set_mode(nm.mode);
-  ASSERT_TRUE(ws.joint.supported) << ws.joint.unsupported;
+  const JointCoordinates& jc = ws.joint_coordinates();
+  ASSERT_TRUE(jc.supported) << jc.unsupported;
   std::mt19937 rng(7);
   for (int i = 0; i < samples; ++i) {
     Eigen::VectorXd q, v;
@@ -114,9 +115,9 @@ void expect_joint_dynamics_match(const Model& m, const NamedMode& nm, int sample
     ASSERT_TRUE(solve_dynamics(ws, q, v));
     const Eigen::VectorXd a = ws.a, lambda = ws.lambda;
 
-    const int nz = ws.joint.count;
+    const int nz = jc.count;
     std::vector<double> z(nz), zdot(nz), zddot(nz);
-    joint_state(m, ws.joint, q, v, z.data(), zdot.data());
+    joint_state(m, jc, q, v, z.data(), zdot.data());
     Eigen::VectorXd q2 = q, v2 = v;
     maximal_state(m, ws.joint, z.data(), zdot.data(), q2, v2);
     EXPECT_LE(max_abs(q2 - q), 1e-12);
@@ -124,7 +125,7 @@ void expect_joint_dynamics_match(const Model& m, const NamedMode& nm, int sample
 
     ASSERT_TRUE(solve_joint_dynamics(ws, z.data(), zdot.data(), zddot.data()));
     EXPECT_LE(max_abs(ws.a - a), 1e-9 * max_abs(a)) << "a joint:\n" << ws.a.transpose() << "\nmaximal:\n" << a.transpose();
-    std::vector<int> guarded = ws.joint.multiplier_row;
+    std::vector<int> guarded = jc.multiplier_row;
     if (ws.layout.foot_row >= 0) guarded.insert(guarded.end(), {ws.layout.foot_row, ws.layout.foot_row + 1});
     double scale = 1.0;
     for (int r : guarded) scale = std::max(scale, std::abs(lambda[r]));
@@ -154,15 +155,15 @@ TEST(JointCoordinates, StanceHasTheFootAngleAndTheFreeJoints) {
   const Model m = model_from(test::prototype_document());
   Workspace ws(m);
   // Shut EPJ: the tibia's angle and the knee (the hip is coupled to it).
-  EXPECT_EQ(ws.joint.count, 2);
-  EXPECT_TRUE(ws.joint.pinned);
+  EXPECT_EQ(ws.joint_coordinates().count, 2);
+  EXPECT_TRUE(ws.joint_coordinates().pinned);
   Mode flight = initial_mode(m);
   flight.foot_pinned = false;
   flight.epj = EpjState::open;
   std::fill(flight.contact_active.begin(), flight.contact_active.end(), 0);
   ws.set_mode(flight);
-  EXPECT_EQ(ws.joint.count, 5);  // x, y, angle; knee; EPJ
-  EXPECT_TRUE(ws.joint.multiplier_row.empty());
+  EXPECT_EQ(ws.joint_coordinates().count, 5);  // x, y, angle; knee; EPJ
+  EXPECT_TRUE(ws.joint_coordinates().multiplier_row.empty());
 }
 
 TEST(JointCoordinates, AClosedLoopFallsBackToMaximalCoordinates) {
@@ -171,8 +172,8 @@ TEST(JointCoordinates, AClosedLoopFallsBackToMaximalCoordinates) {
   loop.name = "loop";
   m.joints.push_back(loop);
   Workspace ws(m);
-  EXPECT_FALSE(ws.joint.supported);
-  EXPECT_EQ(ws.joint.unsupported, "a closed loop of joints");
+  EXPECT_FALSE(ws.joint_coordinates().supported);
+  EXPECT_EQ(ws.joint_coordinates().unsupported, "a closed loop of joints");
 }
 
 TEST(JointCoordinates, AJumpMatchesTheMaximalCoordinatesOne) {
