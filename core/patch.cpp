@@ -106,6 +106,15 @@ bool ModelPatch::compile(const Model& m, const PatchTarget& target, Setter& out)
 }
 
 bool ModelPatch::apply(Model& m, const double* values) const {
+  // The pose is derived again only when a value it depends on changes (a grid's inner axis
+  // often leaves the pin where it was), or when a refused point left it half set (marked by
+  // an empty initial_q): otherwise m's pose is already its values'.
+  const bool derives_pose = places_epj_ || assembles_;
+  bool pose_moved = derives_pose && m.initial_q.size() != m.dof_coordinates();
+  const auto refused = [&] {
+    if (derives_pose) m.initial_q.resize(0);
+    return false;
+  };
   for (std::size_t i = 0; i < setters_.size(); ++i) {
     const double v = values[i];
     const auto rule = [&](NumberRule r, double& field) {
@@ -125,8 +134,14 @@ bool ModelPatch::apply(Model& m, const double* values) const {
         m.epj_spring.natural_length = v;
         break;
       case Field::epj_damping: ok = rule(NumberRule::non_negative, m.epj.damping); m.epj_spring.damping = v; break;
-      case Field::epj_joint_x: ok = rule(NumberRule::finite, m.epj.joint_x); break;
-      case Field::epj_joint_y: ok = rule(NumberRule::finite, m.epj.joint_y); break;
+      case Field::epj_joint_x:
+        pose_moved |= v != m.epj.joint_x;
+        ok = rule(NumberRule::finite, m.epj.joint_x);
+        break;
+      case Field::epj_joint_y:
+        pose_moved |= v != m.epj.joint_y;
+        ok = rule(NumberRule::finite, m.epj.joint_y);
+        break;
       case Field::torsion_stiffness: ok = rule(NumberRule::positive, m.torsion_springs[s.index].stiffness); break;
       case Field::torsion_rest_angle: ok = rule(NumberRule::finite, m.torsion_springs[s.index].rest_angle); break;
       case Field::torsion_preload: ok = rule(NumberRule::finite, m.torsion_springs[s.index].preload); break;
@@ -134,21 +149,23 @@ bool ModelPatch::apply(Model& m, const double* values) const {
       case Field::body_mass: ok = rule(NumberRule::positive, m.bodies[s.index].mass); break;
       case Field::body_inertia: ok = rule(NumberRule::positive, m.bodies[s.index].inertia); break;
       case Field::joint_angle:
+        pose_moved |= v != m.joints[s.index].initial_angle || v != m.joints[s.index].angle_guess;
         ok = rule(NumberRule::finite, m.joints[s.index].initial_angle);
         m.joints[s.index].angle_guess = v;  // the reader's default guess is the angle
         break;
     }
-    if (!ok) return false;
+    if (!ok) return refused();
   }
+  if (!pose_moved) return true;
   if (places_epj_) {
     place_epj(m);
-    if (epj_pin_meets_contact(m)) return false;
+    if (epj_pin_meets_contact(m)) return refused();
   }
   if (assembles_) {
     try {
       m.initial_q = assemble_initial_pose(m);
     } catch (const InputError&) {
-      return false;
+      return refused();
     }
   }
   return true;

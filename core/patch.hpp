@@ -31,9 +31,10 @@ class ModelPatch {
   const std::string& unpatchable() const { return unpatchable_; }  // why not: the first pointer it cannot set
 
   // Sets values[i] at targets[i] into `model`, a copy of the base model (or a model this patch
-  // has set before), and derives what depends on them. False, leaving the model to be
-  // discarded, when load_model might refuse one of the values or its pose: the caller loads
-  // the document then.
+  // has set before), and derives what depends on them: the pose only if a value it depends
+  // on differs from the model's. False, leaving the model to be discarded, when load_model
+  // might refuse one of the values or its pose: the caller loads the document then (a model
+  // patched again after a refusal is still right: its pose is marked to be derived again).
   bool apply(Model& model, const double* values) const;
 
  private:

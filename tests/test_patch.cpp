@@ -166,6 +166,29 @@ TEST(ModelPatch, RefusesWhatTheLoaderRefuses) {
   }
 }
 
+// A grid's points in the order a thread takes them: the pin kept while the stiffness changes
+// (the pose not derived again), moved, and half set by a refused point. Each is the model
+// the loader gives for its values.
+TEST(ModelPatch, DerivesThePoseAgainOnlyWhenThePinMoves) {
+  const Model base = model_from(prototype_document());
+  const std::vector<PatchTarget> targets = {{"/epj/joint_x"}, {"/epj/joint_y"}, {"/epj/stiffness"}};
+  const ModelPatch patch(base, targets);
+  ASSERT_TRUE(patch.patchable());
+  Model m = base;
+  const auto expect_point = [&](double x, double y, double k) {
+    SCOPED_TRACE(::testing::Message() << "x " << x << " y " << y << " k " << k);
+    const double values[] = {x, y, k};
+    ASSERT_TRUE(patch.apply(m, values));
+    expect_same_model(m, model_from(document_with(targets, {x, y, k})));
+  };
+  expect_point(0.034, 0.006, 1500.0);
+  expect_point(0.034, 0.006, 2500.0);  // the pin where it was
+  expect_point(0.040, 0.006, 2500.0);  // moved
+  const double half_set[] = {0.046, kNaN, 2500.0};  // x set, then y refused
+  EXPECT_FALSE(patch.apply(m, half_set));
+  expect_point(0.046, 0.006, 2500.0);  // x as the refused point left it: the pose still derived
+}
+
 // A joint position or angle whose pose does not assemble: the loader refuses it, so the patch does.
 TEST(ModelPatch, RefusesAPoseThatDoesNotAssemble) {
   const Model base = model_from(prototype_document());
