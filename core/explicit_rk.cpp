@@ -67,7 +67,7 @@ void DormandPrince::reinit(double t, const double* y) {
   std::copy(y, y + y_.size(), y_.begin());
   t_old_ = t_ = t;
   h_ = 0;
-  previous_error_ = 1e-4;
+  previous_error_beta_ = std::pow(1e-4, kBeta);
   started_ = pending_end_ = false;
   steps_ = rhs_evaluations_ = 0;
   message_.clear();
@@ -147,11 +147,11 @@ bool DormandPrince::take_step(double t_stop) {
       h_ = h / std::min(1.0 / kMinFactor, fac11 / kSafety);
       continue;
     }
-    double factor = fac11 / std::pow(previous_error_, kBeta);
+    double factor = fac11 / previous_error_beta_;
     factor = std::clamp(factor / kSafety, 1.0 / kMaxFactor, 1.0 / kMinFactor);
     h_ = h / factor;
     if (rejections > 0) h_ = std::min(h_, h);  // no growth straight after a rejection
-    previous_error_ = std::max(err, 1e-4);
+    previous_error_beta_ = std::pow(std::max(err, 1e-4), kBeta);
     std::swap(y_old_, y_);
     std::swap(dydt_old_, dydt_);
     std::swap(y_, y_trial_);

@@ -78,7 +78,8 @@ class DormandPrince {
 
   State y_old_, dydt_old_, y_, dydt_, y_trial_, dydt_trial_, error_, probe_;
   mutable State dense_;
-  double t_old_ = 0, t_ = 0, h_ = 0, previous_error_ = 1e-4;
+  double t_old_ = 0, t_ = 0, h_ = 0;
+  double previous_error_beta_ = 0;  // the last accepted step's error (at least 1e-4) to the control's beta
   bool rhs_failed_ = false;
   bool started_ = false;      // f and the root functions evaluated at the restart's state
   bool pending_end_ = false;  // the last step's end is still to be searched and returned
