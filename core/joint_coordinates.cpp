@@ -6,6 +6,7 @@
 #include "workspace.hpp"
 
 #include <array>
+#include <cmath>
 #include <limits>
 #include <utility>
 
@@ -457,11 +458,34 @@ void finish_tree(Workspace& ws) {
   set_multipliers(*ws.model, ws);
 }
 
+template <int NZ>
+double error_sum(const Workspace& ws, const double* dz, const double* dzdot, const double* atol_q, const double* atol_v,
+                 double rtol) {
+  const JointCoordinates& jc = ws.joint;
+  const int n = static_cast<int>(jc.jacobian.rows()), nz = NZ > 0 ? NZ : jc.count;
+  const double* J = jc.jacobian.data();
+  double sum = 0;
+  for (int i = 0; i < n; ++i) {
+    double dq = 0, dv = 0;
+    for (int k = 0; k < nz; ++k) {
+      dq += J[i + k * n] * dz[k];
+      dv += J[i + k * n] * dzdot[k];
+    }
+    const double sq = atol_q[i] + rtol * std::abs(ws.q[i]), sv = atol_v[i] + rtol * std::abs(ws.v[i]);
+    const double inverse = 1.0 / (sq * sv);  // one division for both
+    sum += ((dq * sv) * (dq * sv) + (dv * sq) * (dv * sq)) * (inverse * inverse);
+  }
+  return sum;
+}
+
 template <int... Sizes>
 void select_tree_kernels(std::integer_sequence<int, Sizes...>, JointCoordinates& jc) {
   jc.solve = solve_tree<0>;
   jc.finish = finish_tree<0>;
-  ((jc.count == Sizes + 1 && (jc.solve = solve_tree<Sizes + 1>, jc.finish = finish_tree<Sizes + 1>, true)) || ...);
+  jc.error_sum = error_sum<0>;
+  ((jc.count == Sizes + 1 &&
+    (jc.solve = solve_tree<Sizes + 1>, jc.finish = finish_tree<Sizes + 1>, jc.error_sum = error_sum<Sizes + 1>, true)) ||
+   ...);
 }
 
 }  // namespace
@@ -471,6 +495,11 @@ bool solve_joint_accelerations(Workspace& ws, const double* z, const double* zdo
 }
 
 void finish_joint_dynamics(Workspace& ws) { ws.joint.finish(ws); }
+
+double maximal_error_sum(const Workspace& ws, const double* dz, const double* dzdot, const double* atol_q,
+                         const double* atol_v, double rtol) {
+  return ws.joint.error_sum(ws, dz, dzdot, atol_q, atol_v, rtol);
+}
 
 bool solve_joint_dynamics(Workspace& ws, const double* z, const double* zdot, double* zddot) {
   if (!solve_joint_accelerations(ws, z, zdot, zddot)) return false;

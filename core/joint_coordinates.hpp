@@ -56,6 +56,7 @@ struct JointCoordinates {
   using Solver = bool (*)(Workspace&, const double* z, const double* zdot, double* zddot);
   Solver solve = nullptr;             // the right-hand side, for this count of coordinates
   void (*finish)(Workspace&) = nullptr;  // its maximal outputs
+  double (*error_sum)(const Workspace&, const double*, const double*, const double*, const double*, double) = nullptr;
   std::vector<double> mass_diagonal;  // n: m, m, I per body
   Eigen::MatrixXd angular_mass;       // n_z x n_z: sum_b I_b (dw_b/dz)^T (dw_b/dz)
 
@@ -99,5 +100,12 @@ bool solve_joint_dynamics(Workspace& ws, const double* z, const double* zdot, do
 // fills zddot, q, v, f and the dissipation; the second a and lambda of the last first part.
 bool solve_joint_accelerations(Workspace& ws, const double* z, const double* zdot, double* zddot);
 void finish_joint_dynamics(Workspace& ws);
+
+// The sum over the maximal coordinates i of (dq_i / wq_i)^2 + (dv_i / wv_i)^2, the motion of
+// the bodies that the joint-space changes (dz, dzdot) make to first order, dq = (dq/dz) dz
+// and dv = (dq/dz) dzdot, weighted by w = atol + rtol |q|, atol + rtol |v|; dq/dz, q and v
+// of the last right-hand side.
+double maximal_error_sum(const Workspace& ws, const double* dz, const double* dzdot, const double* atol_q,
+                         const double* atol_v, double rtol);
 
 }  // namespace jumpsim

@@ -226,20 +226,9 @@ void restart(Integrator& I, Workspace& ws, double t) {
 double joint_error_norm(const double* error, const double* y_new, void* user) {
   const Integrator& I = *static_cast<const Integrator*>(user);
   const Workspace& ws = *I.ws;
-  const JointCoordinates& jc = ws.joint;
-  const int n = ws.n, nz = jc.count;
+  const int n = ws.n, nz = ws.joint.count;
   const double* atol = N_VGetArrayPointer(I.atol);
-  double sum = 0;
-  for (int i = 0; i < n; ++i) {
-    double dq = 0, dv = 0;
-    for (int k = 0; k < nz; ++k) {
-      dq += jc.jacobian(i, k) * error[k];
-      dv += jc.jacobian(i, k) * error[nz + k];
-    }
-    const double sq = atol[i] + I.rtol * std::abs(ws.q[i]), sv = atol[n + i] + I.rtol * std::abs(ws.v[i]);
-    const double inverse = 1.0 / (sq * sv);  // one division for both
-    sum += ((dq * sv) * (dq * sv) + (dv * sq) * (dv * sq)) * (inverse * inverse);
-  }
+  double sum = maximal_error_sum(ws, error, error + nz, atol, atol + n, I.rtol);
   const double se = atol[2 * n] + I.rtol * std::abs(y_new[2 * nz]), de = error[2 * nz] / se;
   sum += de * de;
   return std::sqrt(sum / (2 * n + 1));
