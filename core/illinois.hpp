@@ -19,8 +19,9 @@ double illinois(G&& g, double lo, double g_lo, double hi, double g_hi, double to
   int side = 0;
   while (hi - lo > tolerance && g_lo > 0) {
     double t = hi - g_hi * (hi - lo) / (g_hi - g_lo);
-    if (std::isnan(t)) t = 0.5 * (lo + hi);
-    else t = std::clamp(t, lo + 0.5 * tolerance, hi - 0.5 * tolerance);
+    const double inner_lo = lo + 0.5 * tolerance, inner_hi = hi - 0.5 * tolerance;
+    if (std::isnan(t) || !(inner_lo < inner_hi)) t = 0.5 * (lo + hi);
+    else t = std::min(std::max(t, inner_lo), inner_hi);
     const double value = g(t);
     if (value > 0) {
       lo = t, g_lo = value;
