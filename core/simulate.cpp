@@ -65,7 +65,7 @@ void maximal_state_of(const Integrator& I, Workspace& ws, const double* y, doubl
 
 // The right-hand side in joint coordinates: y = (z, zdot, dissipated energy).
 // Only a step's last stage, at its end, has its accelerations and forces in maximal
-// coordinates read (by the guards): they are finished there (finish_step_forces).
+// coordinates read (by the guards): keep_end_state finishes them there.
 int evaluate_joint_rhs(double t, const double* y, double* out, Workspace& ws) {
   const int nz = ws.joint.count;
   if (!solve_joint_accelerations(ws, y, y + nz, out + nz)) {
