@@ -12,7 +12,7 @@
 
 namespace jumpsim {
 
-void select_tree_solver(JointCoordinates& jc);  // jc.solve and jc.finish for jc.count
+void select_tree_kernels(JointCoordinates& jc);  // jc.kernels for jc.count
 
 namespace {
 
@@ -240,7 +240,7 @@ void build_joint_coordinates(const Model& model, const Mode& mode, const RowLayo
   }
   if (!build(model, mode, layout, welds, out)) out.count = std::min(out.count, kMaxJointCoordinates);
   if (out.supported) size_scratch(model, out);
-  if (out.supported) select_tree_solver(out);
+  if (out.supported) select_tree_kernels(out);
 }
 
 void joint_state(const Model& m, const JointCoordinates& jc, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
@@ -266,6 +266,15 @@ void maximal_state(const Model& m, JointCoordinates& jc, const double* z, const 
   place_links(m, jc, jc.rotations, z, q);
   propagate_velocity(jc, jc.arm[jc.root], zdot, v.data());
 }
+
+// The per-size functions behind solve_joint_accelerations, finish_joint_dynamics and
+// maximal_error_sum, chosen once per mode (select_tree_kernels).
+struct JointCoordinates::Kernels {
+  bool (*solve)(Workspace&, const double* z, const double* zdot, double* zddot);
+  void (*finish)(Workspace&);
+  double (*error_sum)(const Workspace&, const double* dz, const double* dzdot, const double* atol_q,
+                      const double* atol_v, double rtol);
+};
 
 namespace {
 
@@ -478,27 +487,27 @@ double error_sum(const Workspace& ws, const double* dz, const double* dzdot, con
   return sum;
 }
 
+template <int NZ>
+constexpr JointCoordinates::Kernels kTreeKernels{solve_tree<NZ>, finish_tree<NZ>, error_sum<NZ>};
+
 template <int... Sizes>
-void select_tree_kernels(std::integer_sequence<int, Sizes...>, JointCoordinates& jc) {
-  jc.solve = solve_tree<0>;
-  jc.finish = finish_tree<0>;
-  jc.error_sum = error_sum<0>;
-  ((jc.count == Sizes + 1 &&
-    (jc.solve = solve_tree<Sizes + 1>, jc.finish = finish_tree<Sizes + 1>, jc.error_sum = error_sum<Sizes + 1>, true)) ||
-   ...);
+const JointCoordinates::Kernels* tree_kernels(std::integer_sequence<int, Sizes...>, int nz) {
+  const JointCoordinates::Kernels* out = &kTreeKernels<0>;
+  ((nz == Sizes + 1 && (out = &kTreeKernels<Sizes + 1>, true)) || ...);
+  return out;
 }
 
 }  // namespace
 
 bool solve_joint_accelerations(Workspace& ws, const double* z, const double* zdot, double* zddot) {
-  return ws.joint.solve(ws, z, zdot, zddot);
+  return ws.joint.kernels->solve(ws, z, zdot, zddot);
 }
 
-void finish_joint_dynamics(Workspace& ws) { ws.joint.finish(ws); }
+void finish_joint_dynamics(Workspace& ws) { ws.joint.kernels->finish(ws); }
 
 double maximal_error_sum(const Workspace& ws, const double* dz, const double* dzdot, const double* atol_q,
                          const double* atol_v, double rtol) {
-  return ws.joint.error_sum(ws, dz, dzdot, atol_q, atol_v, rtol);
+  return ws.joint.kernels->error_sum(ws, dz, dzdot, atol_q, atol_v, rtol);
 }
 
 bool solve_joint_dynamics(Workspace& ws, const double* z, const double* zdot, double* zddot) {
@@ -507,8 +516,8 @@ bool solve_joint_dynamics(Workspace& ws, const double* z, const double* zdot, do
   return true;
 }
 
-void select_tree_solver(JointCoordinates& jc) {
-  select_tree_kernels(std::make_integer_sequence<int, kFixedCoordinates>(), jc);
+void select_tree_kernels(JointCoordinates& jc) {
+  jc.kernels = tree_kernels(std::make_integer_sequence<int, kFixedCoordinates>(), jc.count);
 }
 
 }  // namespace jumpsim

@@ -53,11 +53,8 @@ struct JointCoordinates {
   std::vector<int> contact_rows;      // the layout rows of the contacts on the ground
 
   // Constants of the mode's tree (size_scratch).
-  using Solver = bool (*)(Workspace&, const double* z, const double* zdot, double* zddot);
-  Solver solve = nullptr;             // the right-hand side, for this count of coordinates
-  void (*finish)(Workspace&) = nullptr;  // its maximal outputs
-  // maximal_error_sum, for this count of coordinates
-  double (*error_sum)(const Workspace&, const double*, const double*, const double*, const double*, double) = nullptr;
+  struct Kernels;                     // the functions below, compiled for this count of coordinates
+  const Kernels* kernels = nullptr;
   std::vector<double> mass_diagonal;  // n: m, m, I per body
   Eigen::MatrixXd angular_mass;       // n_z x n_z: sum_b I_b (dw_b/dz)^T (dw_b/dz)
 
